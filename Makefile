@@ -1,0 +1,52 @@
+# muitare: the one build entry. A thin front over CMake + Ninja (see docs/architecture.md, "Build").
+#   make            all host binaries and libraries (build/)
+#   make test       set-up, build, run every test under ctest
+#   make SAN=1 test the same with ASan+UBSan (build-san/)
+#   make setup      install the Debian packages the project needs (idempotent)
+#   make bench [ONLY=prefix]   print BENCH <name> <value> <unit> lines
+#   make run        the default simulation run (full-size garage, 3 agents, mui-tare)
+#   make fuzz [FUZZ_SECONDS=n] run the libFuzzer targets for a bounded time
+#   make clean
+SHELL := /bin/bash
+SAN ?= 0
+BUILD_TYPE ?= Release
+ifeq ($(SAN),1)
+BUILD ?= build-san
+CMAKE_EXTRA := -DMUITARE_SAN=ON -DCMAKE_BUILD_TYPE=RelWithDebInfo
+else
+BUILD ?= build
+CMAKE_EXTRA := -DCMAKE_BUILD_TYPE=$(BUILD_TYPE)
+endif
+JOBS ?= $(shell nproc)
+ONLY ?=
+FUZZ_SECONDS ?= 20
+CTEST_ARGS ?=
+
+.PHONY: all setup configure test bench run fuzz clean hil mcu budget vcan-vm experiments
+
+all: configure
+	cmake --build $(BUILD) -j $(JOBS)
+
+setup:
+	@tools/setup
+
+configure:
+	@if [ ! -f $(BUILD)/build.ninja ]; then cmake -S . -B $(BUILD) -G Ninja $(CMAKE_EXTRA) > /dev/null; fi
+
+test: setup all
+	@tools/run-tests $(BUILD) $(CTEST_ARGS)
+
+bench: all
+	@tools/run-bench $(BUILD) "$(ONLY)"
+
+fuzz: setup
+	@tools/run-fuzz $(FUZZ_SECONDS)
+
+run: setup all
+	@$(BUILD)/bin/muitare-sim run garage --strategy mui-tare --agents 3 --seed 1 --out runs
+
+vcan-vm: setup all
+	@tools/vcan-vm/run $(BUILD)
+
+clean:
+	rm -rf build build-san build-fuzz build-mcu

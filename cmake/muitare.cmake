@@ -1,0 +1,22 @@
+# Helpers shared by every part's CMakeLists.txt.
+
+# muitare_test(<name> SOURCES <files...> LIBS <targets...>)
+# A GoogleTest executable registered test by test with ctest (label = the folder under tests/).
+function(muitare_test name)
+  cmake_parse_arguments(T "" "TIMEOUT" "SOURCES;LIBS" ${ARGN})
+  add_executable(${name} ${T_SOURCES})
+  target_link_libraries(${name} PRIVATE ${T_LIBS} GTest::gtest GTest::gtest_main Threads::Threads)
+  if(NOT T_TIMEOUT)
+    set(T_TIMEOUT 300)
+  endif()
+  file(RELATIVE_PATH rel ${CMAKE_SOURCE_DIR}/tests ${CMAKE_CURRENT_SOURCE_DIR})
+  gtest_discover_tests(${name}
+    PROPERTIES LABELS "${rel}" TIMEOUT ${T_TIMEOUT}
+               ENVIRONMENT "MUITARE_SOURCE_DIR=${CMAKE_SOURCE_DIR};MUITARE_BUILD_DIR=${CMAKE_BINARY_DIR};MUITARE_REFERENCE_DATA=${MUITARE_REFERENCE_DATA}"
+    DISCOVERY_TIMEOUT 60)
+endfunction()
+
+# muitare_embedded(<target>): no exceptions, no RTTI (shared/ and firmware/ code).
+function(muitare_embedded target)
+  target_compile_options(${target} PRIVATE ${MUITARE_EMBEDDED_FLAGS})
+endfunction()
