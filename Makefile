@@ -5,6 +5,7 @@
 #   make setup      install the Debian packages the project needs (idempotent)
 #   make bench [ONLY=prefix]   print BENCH <name> <value> <unit> lines
 #   make run        the default simulation run (full-size garage, 3 agents, mui-tare)
+#   make mcu        Cortex-M4 build of the firmware, run under QEMU on golden vectors
 #   make fuzz [FUZZ_SECONDS=n] run the libFuzzer targets for a bounded time
 #   make clean
 SHELL := /bin/bash
@@ -44,6 +45,9 @@ fuzz: setup
 
 run: setup all
 	@$(BUILD)/bin/muitare-sim run garage --strategy mui-tare --agents 3 --seed 1 --out runs
+
+mcu: setup
+	@firmware/mcu/run build-mcu
 
 vcan-vm: setup all
 	@tools/vcan-vm/run $(BUILD)
