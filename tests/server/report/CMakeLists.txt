@@ -1,0 +1,1 @@
+muitare_test(test_server_report SOURCES report_test.cpp LIBS muitare_report)
