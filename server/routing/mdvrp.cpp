@@ -1,10 +1,32 @@
 #include "server/routing/mdvrp.hpp"
 
+#include <algorithm>
 #include <chrono>
-#include <cmath>
-#include <limits>
+
+#include "server/routing/exact_small.hpp"
+#include "server/routing/iterated_search.hpp"
+#include "server/routing/problem_check.hpp"
+#include "server/routing/route_set.hpp"
 
 namespace muitare::routing {
+namespace {
+
+// Keeps the usable part of a warm start: customers in range, not depots, each once, one list per vehicle.
+std::vector<std::vector<int>> clean_warm_start(const Problem& p, const std::vector<char>& is_depot) {
+  std::vector<std::vector<int>> routes(p.depots.size());
+  std::vector<char> seen(p.num_nodes, 0);
+  const size_t k = std::min(routes.size(), p.warm_start.size());
+  for (size_t r = 0; r < k; ++r) {
+    for (int u : p.warm_start[r]) {
+      if (u < 0 || u >= p.num_nodes || is_depot[u] || seen[u]) continue;
+      seen[u] = 1;
+      routes[r].push_back(u);
+    }
+  }
+  return routes;
+}
+
+}  // namespace
 
 const char* to_string(SolveStatus status) {
   switch (status) {
@@ -17,46 +39,41 @@ const char* to_string(SolveStatus status) {
 }
 
 Solution solve(const Problem& p) {
-  const auto t0 = std::chrono::steady_clock::now();
+  const auto start = std::chrono::steady_clock::now();
   Solution s;
-  const int n = p.num_nodes;
-  if (p.depots.empty()) { s.status = SolveStatus::kNoVehicles; s.message = "no vehicles"; return s; }
-  if (n <= 0 || p.cost.size() != static_cast<size_t>(n) * n) { s.message = "cost size mismatch"; return s; }
-  std::vector<char> is_depot(n, 0);
-  for (int d : p.depots) {
-    if (d < 0 || d >= n) { s.message = "depot out of range"; return s; }
-    is_depot[d] = 1;
+  const ProblemCheck check = check_problem(p);
+  if (!check.ok()) {
+    s.status = check.status;
+    s.message = check.message;
+    return s;
   }
-  for (double c : p.cost) if (!std::isfinite(c) || c < 0) { s.message = "bad cost"; return s; }
-  const int k = static_cast<int>(p.depots.size());
-  s.routes.assign(k, {});
-  std::vector<int> last(p.depots);
-  std::vector<double> len(k, 0.0);
-  // Greedy: repeatedly give the nearest remaining customer to the currently shortest route.
-  std::vector<char> done(n, 0);
-  int remaining = 0;
-  for (int i = 0; i < n; ++i) if (!is_depot[i]) ++remaining;
-  while (remaining > 0) {
-    int v = 0;
-    for (int r = 1; r < k; ++r) if (len[r] < len[v]) v = r;
-    int best = -1;
-    double bc = std::numeric_limits<double>::infinity();
-    for (int i = 0; i < n; ++i) {
-      if (is_depot[i] || done[i]) continue;
-      const double c = p.cost[static_cast<size_t>(last[v]) * n + i];
-      if (c < bc) { bc = c; best = i; }
-    }
-    done[best] = 1; --remaining;
-    s.routes[v].push_back(best);
-    len[v] += bc; last[v] = best;
+  const CostView cost{p.cost.data(), p.num_nodes};
+  std::vector<char> is_depot(p.num_nodes, 0);
+  for (int d : p.depots) is_depot[d] = 1;
+  std::vector<int> customers;
+  for (int i = 0; i < p.num_nodes; ++i) {
+    if (!is_depot[i]) customers.push_back(i);
   }
-  for (int r = 0; r < k; ++r) {
-    if (p.closed_tours) len[r] += p.cost[static_cast<size_t>(last[r]) * n + p.depots[r]];
-    s.total_cost += len[r];
-    s.minmax_cost = std::max(s.minmax_cost, len[r]);
+  const SearchContext ctx = make_context(cost, customers, p.nonempty_routes);
+
+  std::vector<std::vector<int>> routes;
+  if (solve_exact(cost, p.depots, customers, p.closed_tours, p.nonempty_routes, routes)) {
+    routes = polish(ctx, p.depots, p.closed_tours, routes, p.seed);
+    s.status = SolveStatus::kOptimal;
+  } else {
+    const SearchBudget budget{start, p.time_limit_ms, p.max_iterations};
+    const SearchOutcome out = iterated_search(ctx, p.depots, p.closed_tours, clean_warm_start(p, is_depot),
+                                              SearchParams{}, budget, p.seed);
+    routes = out.routes;
+    s.iterations = out.iterations;
+    s.status = SolveStatus::kFeasible;
   }
-  s.status = SolveStatus::kFeasible;
-  s.ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+  RouteSet rs(cost, p.depots, p.closed_tours);
+  rs.assign(routes);
+  s.routes = std::move(routes);
+  s.minmax_cost = rs.max_length();
+  s.total_cost = rs.total_length();
+  s.ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
   return s;
 }
 

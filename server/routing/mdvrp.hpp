@@ -17,6 +17,9 @@ struct Problem {
   int time_limit_ms = 100;
   uint64_t seed = 1;
   std::vector<std::vector<int>> warm_start;  // optional: previous routes (customer nodes per vehicle)
+  // Additions beyond the agreed API (defaults keep the agreed behaviour):
+  int max_iterations = 0;          // > 0: stop after this many search iterations (reproducible runs)
+  bool nonempty_routes = false;    // true: every vehicle visits at least one customer (mTSP benchmarks)
 };
 
 enum class SolveStatus { kOptimal, kFeasible, kNoVehicles, kInvalidInput };
@@ -31,8 +34,11 @@ struct Solution {
   int iterations = 0;
 };
 
-// Min-max objective, single thread, deterministic for a seed (the time limit only bounds the search; with
-// the same seed and a search that ends on its iteration budget rather than the clock the result is identical).
+// Min-max objective, single thread. Deterministic for a seed when the search ends on max_iterations
+// rather than on the clock (a run cut by time_limit_ms depends on how many iterations fit).
+// Problems with at most 10 customers are solved exactly (status kOptimal); larger ones by iterated
+// local search (kFeasible). Invalid input gives kInvalidInput or kNoVehicles and a message, never a crash.
+// A warm start may be stale: unknown, depot or repeated nodes in it are dropped, missing customers inserted.
 Solution solve(const Problem& problem);
 
 // Human-readable name of a status ("optimal", "feasible", "no_vehicles", "invalid_input").

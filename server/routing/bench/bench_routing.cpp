@@ -1,0 +1,135 @@
+// bench-routing: gap of the min-max solver to the LKH-3 best-known min-max values on the TSPLIB mTSP set.
+// Instances of at most 100 nodes run at 100 ms, larger ones at 1 s, each for a few seeds; prints
+//   BENCH routing.gap.<instance>.m<M> <pct> %       (mean over seeds)
+//   BENCH routing.gap_mean.le100_100ms <pct> %      (instances <= 100 nodes, m in {3,5,7,10})
+//   BENCH routing.gap_mean.150to318_1s <pct> %      (instances of 150-318 nodes, every m)
+// Data: --data DIR or $MUITARE_REFERENCE_DATA (DIR/mtsp/best-known-minmax.csv and DIR/mtsp/instances).
+#include <cstdlib>
+#include <fstream>
+#include <iostream>
+#include <map>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "server/routing/mdvrp.hpp"
+#include "server/routing/tsplib/tsplib.hpp"
+
+namespace {
+
+struct Row {
+  std::string instance;
+  int m = 0;
+  double best_known = 0;
+};
+
+bool read_file(const std::string& path, std::string& out) {
+  std::ifstream f(path);
+  if (!f) return false;
+  std::stringstream ss;
+  ss << f.rdbuf();
+  out = ss.str();
+  return true;
+}
+
+bool wanted(const std::string& only, const std::string& name) { return name.rfind(only, 0) == 0 || only.rfind(name, 0) == 0; }
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  std::string data;
+  int seeds = 3;
+  for (int i = 1; i < argc; ++i) {
+    const std::string a = argv[i];
+    if (a == "--data" && i + 1 < argc) {
+      data = argv[++i];
+    } else if (a == "--seeds" && i + 1 < argc) {
+      seeds = std::max(1, std::atoi(argv[++i]));
+    } else {
+      std::cerr << "usage: bench-routing [--data DIR] [--seeds N]\n";
+      return 2;
+    }
+  }
+  if (data.empty()) {
+    const char* env = std::getenv("MUITARE_REFERENCE_DATA");
+    if (env) data = env;
+  }
+  const char* only_env = std::getenv("MUITARE_BENCH_ONLY");
+  const std::string only = only_env ? only_env : "";
+  if (!only.empty() && !wanted(only, "routing.")) return 0;
+  if (data.empty()) {
+    std::cerr << "bench-routing: no data: pass --data DIR or set MUITARE_REFERENCE_DATA (expects DIR/mtsp)\n";
+    return 0;
+  }
+  std::string csv;
+  if (!read_file(data + "/mtsp/best-known-minmax.csv", csv)) {
+    std::cerr << "bench-routing: cannot read " << data << "/mtsp/best-known-minmax.csv; skipping\n";
+    return 0;
+  }
+  std::vector<Row> rows;
+  std::istringstream lines(csv);
+  std::string line;
+  std::getline(lines, line);  // header
+  while (std::getline(lines, line)) {
+    std::istringstream f(line);
+    Row r;
+    std::string m;
+    std::string v;
+    if (!std::getline(f, r.instance, ',') || !std::getline(f, m, ',') || !std::getline(f, v, ',')) continue;
+    r.m = std::atoi(m.c_str());
+    r.best_known = std::atof(v.c_str());
+    if (r.m > 0 && r.best_known > 0) rows.push_back(r);
+  }
+  double sum_small = 0, sum_large = 0;
+  int n_small = 0, n_large = 0;
+  std::map<std::string, muitare::routing::tsplib::Instance> cache;
+  for (const Row& row : rows) {
+    const std::string name = "routing.gap." + row.instance + ".m" + std::to_string(row.m);
+    const bool in_small_mean_m = row.m == 3 || row.m == 5 || row.m == 7 || row.m == 10;
+    if (!only.empty() && !wanted(only, name) && !wanted(only, "routing.gap_mean")) continue;
+    if (!cache.count(row.instance)) {
+      std::string text;
+      if (!read_file(data + "/mtsp/instances/" + row.instance + ".tsp", text)) {
+        std::cerr << "bench-routing: missing instance " << row.instance << "\n";
+        continue;
+      }
+      const auto parsed = muitare::routing::tsplib::parse(text);
+      if (!parsed.ok) {
+        std::cerr << "bench-routing: " << row.instance << ": " << parsed.error << "\n";
+        continue;
+      }
+      cache[row.instance] = parsed.instance;
+    }
+    const auto& inst = cache[row.instance];
+    const int n = static_cast<int>(inst.x.size());
+    muitare::routing::Problem p;
+    p.num_nodes = n;
+    p.cost = muitare::routing::tsplib::euclidean_matrix(inst);
+    p.depots.assign(row.m, 0);
+    p.closed_tours = true;
+    p.nonempty_routes = true;
+    p.time_limit_ms = n <= 100 ? 100 : 1000;
+    double gap_sum = 0;
+    double ms_sum = 0;
+    for (int s = 1; s <= seeds; ++s) {
+      p.seed = static_cast<uint64_t>(s);
+      const auto sol = muitare::routing::solve(p);
+      gap_sum += 100.0 * (sol.minmax_cost - row.best_known) / row.best_known;
+      ms_sum += sol.ms;
+    }
+    const double gap = gap_sum / seeds;
+    std::cout << "BENCH " << name << " " << gap << " %\n";
+    std::cerr << "# " << row.instance << " m=" << row.m << " mean ms " << ms_sum / seeds << "\n";
+    if (n <= 100 && in_small_mean_m) {
+      sum_small += gap;
+      ++n_small;
+    } else if (n >= 150 && n <= 318) {
+      sum_large += gap;
+      ++n_large;
+    }
+    std::cout.flush();
+  }
+  if (n_small > 0) std::cout << "BENCH routing.gap_mean.le100_100ms " << sum_small / n_small << " %\n";
+  if (n_large > 0) std::cout << "BENCH routing.gap_mean.150to318_1s " << sum_large / n_large << " %\n";
+  return 0;
+}
