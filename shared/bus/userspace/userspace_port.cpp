@@ -1,0 +1,103 @@
+#include "shared/bus/userspace/userspace_port.hpp"
+
+#include <errno.h>
+#include <string.h>
+#include <sys/socket.h>
+#include <sys/un.h>
+#include <unistd.h>
+
+#include "shared/bus/fd_send.hpp"
+#include "shared/bus/frame_check.hpp"
+#include "shared/bus/userspace/wire.hpp"
+
+namespace muitare::bus {
+
+UserspaceBusPort::~UserspaceBusPort() {
+  if (fd_ >= 0) ::close(fd_);
+}
+
+std::unique_ptr<UserspaceBusPort> UserspaceBusPort::open(const char* name, const PortOptions& options,
+                                                         ErrorText* error) {
+  const int fd = ::socket(AF_UNIX, SOCK_SEQPACKET | SOCK_CLOEXEC, 0);
+  if (fd < 0) {
+    MUITARE_BUS_ERROR(error, "bus:%s: socket(AF_UNIX, SOCK_SEQPACKET) failed: %s", name, strerror(errno));
+    return nullptr;
+  }
+  sockaddr_un addr{};
+  const socklen_t len = userspace::make_socket_address(name, addr);
+  int rc;
+  do {
+    rc = ::connect(fd, reinterpret_cast<sockaddr*>(&addr), len);
+  } while (rc != 0 && errno == EINTR);
+  if (rc != 0) {
+    const int e = errno;
+    if (e == ECONNREFUSED || e == ENOENT) {
+      MUITARE_BUS_ERROR(error, "bus:%s: no userspace bus of that name is running (start it: muitare-canbus %s, "
+                        "or tools/vcan-up)", name, name);
+    } else {
+      MUITARE_BUS_ERROR(error, "bus:%s: connect failed: %s", name, strerror(e));
+    }
+    ::close(fd);
+    return nullptr;
+  }
+  userspace::Hello hello;
+  hello.flags = options.receive_own ? userspace::kHelloReceiveOwn : 0;
+  if (::send(fd, &hello, sizeof(hello), MSG_NOSIGNAL) != static_cast<ssize_t>(sizeof(hello))) {
+    MUITARE_BUS_ERROR(error, "bus:%s: greeting the bus failed: %s", name, strerror(errno));
+    ::close(fd);
+    return nullptr;
+  }
+  return std::unique_ptr<UserspaceBusPort>(new UserspaceBusPort(fd, options));
+}
+
+can::SendResult UserspaceBusPort::send(const can::Frame& frame, TimeUs deadline_us) {
+  if (disconnected_ || !frame_is_valid(frame)) {
+    ++counters_.errors;
+    return can::SendResult::kError;
+  }
+  int err = 0;
+  const can::SendResult r = send_packet_until(fd_, &frame, sizeof(frame), deadline_us, &err);
+  switch (r) {
+    case can::SendResult::kSent: ++counters_.tx_frames; break;
+    case can::SendResult::kNoSpace: ++counters_.tx_overflows; break;
+    case can::SendResult::kError:
+      ++counters_.errors;
+      if (err == EPIPE || err == ECONNRESET || err == ENOTCONN) disconnected_ = true;
+      break;
+  }
+  return r;
+}
+
+can::ReceiveResult UserspaceBusPort::receive(can::Frame& out, TimeUs* timestamp_us) {
+  if (disconnected_) return can::ReceiveResult::kError;
+  for (;;) {
+    can::Frame frame;
+    const ssize_t n = ::recv(fd_, &frame, sizeof(frame), MSG_DONTWAIT | MSG_TRUNC);
+    if (n < 0) {
+      if (errno == EAGAIN || errno == EWOULDBLOCK) return can::ReceiveResult::kEmpty;
+      if (errno == EINTR) continue;
+      ++counters_.errors;
+      if (errno == ECONNRESET || errno == ENOTCONN) disconnected_ = true;
+      return can::ReceiveResult::kError;
+    }
+    if (n == 0) {  // the bus process closed the connection (it stopped)
+      disconnected_ = true;
+      ++counters_.errors;
+      return can::ReceiveResult::kError;
+    }
+    if (n != static_cast<ssize_t>(sizeof(frame)) || !frame_is_valid(frame)) {
+      ++counters_.errors;
+      continue;
+    }
+    if (!filters_accept(options_.filters, options_.filter_count, frame.can_id)) {
+      ++filtered_out_;
+      continue;
+    }
+    out = frame;
+    ++counters_.rx_frames;
+    if (timestamp_us != nullptr) *timestamp_us = monotonic_now_us();
+    return can::ReceiveResult::kFrame;
+  }
+}
+
+}  // namespace muitare::bus
