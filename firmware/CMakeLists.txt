@@ -1,0 +1,18 @@
+# firmware/: the agent firmware. The core library is the same code the simulator links (one Agent per
+# robot), muitare-agent runs on Linux, and firmware/mcu/ builds it for a Cortex-M4 with its own toolchain
+# (firmware/mcu/run, not part of this host build).
+add_library(muitare_firmware STATIC
+  core/agent.cpp
+  core/follow/path_follower.cpp
+  core/link/server_link.cpp
+  core/scan/voxel_downsampler.cpp
+  core/sched/scheduler.cpp
+)
+muitare_embedded(muitare_firmware)
+target_link_libraries(muitare_firmware PUBLIC muitare_shared_core)
+# The protocol library (shared/protocol) provides the codecs and ISO-TP.
+foreach(lib muitare_protocol muitare_shared_protocol)
+  if(TARGET ${lib})
+    target_link_libraries(muitare_firmware PUBLIC ${lib})
+  endif()
+endforeach()

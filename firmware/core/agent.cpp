@@ -1,0 +1,365 @@
+#include "firmware/core/agent.hpp"
+
+#include "firmware/core/fw_math.hpp"
+#include "firmware/core/pose_math.hpp"
+#include "shared/protocol/keyframe_codec.hpp"
+
+namespace muitare::firmware {
+namespace {
+
+Quatf normalized(const Quatf& q) {
+  const float inv = 1.0f / fmath::sqrt(norm2(q));
+  return Quatf{q.w * inv, q.x * inv, q.y * inv, q.z * inv};
+}
+
+// Error flags for the heartbeat: what went wrong since the previous one.
+uint8_t error_flags(const AgentCounters& now, const AgentCounters& before) {
+  uint8_t f = 0;
+  if (now.link.tx_failures != before.link.tx_failures) f |= protocol::kErrCanTx;
+  if (now.link.isotp_errors != before.link.isotp_errors) f |= protocol::kErrIsoTp;
+  if (now.follower.odometry_rejected != before.follower.odometry_rejected ||
+      now.follower.odometry_timeouts != before.follower.odometry_timeouts)
+    f |= protocol::kErrOdometry;
+  if (now.keyframe.dropped_queue_full != before.keyframe.dropped_queue_full ||
+      now.keyframe.dropped_stale != before.keyframe.dropped_stale || now.scan.dropped_budget != before.scan.dropped_budget)
+    f |= protocol::kErrMemory;
+  const auto rejected = [](const FollowerCounters& c) {
+    return c.paths_rejected_malformed + c.paths_rejected_stale + c.paths_rejected_not_running + c.paths_rejected_session;
+  };
+  if (rejected(now.follower) != rejected(before.follower)) f |= protocol::kErrPathRejected;
+  if (now.scan.chunks_out_of_order != before.scan.chunks_out_of_order) f |= protocol::kErrLidar;
+  return f;
+}
+
+}  // namespace
+
+const char* to_string(AgentState s) {
+  switch (s) {
+    case AgentState::kUninitialized: return "uninitialized";
+    case AgentState::kIdle: return "idle";
+    case AgentState::kExploring: return "exploring";
+    case AgentState::kStopped: return "stopped";
+    case AgentState::kWatchdogStop: return "watchdog-stop";
+    case AgentState::kEmergencyStop: return "emergency-stop";
+  }
+  return "unknown";
+}
+
+Agent::Agent(can::Port& server_port, Drive& drive, TickSource* ticks)
+    : port_(server_port), drive_(drive), ticks_(ticks) {}
+
+Status Agent::init(const AgentConfig& cfg, TimeUs now) {
+  initialized_ = false;
+  const Pose3f& m = cfg.T_base_sensor;
+  if (!plausible(m) || cfg.scan.max_range_m > 300.0f || cfg.link.bandwidth_bytes_per_s == 0 ||
+      cfg.link.burst_bytes < protocol::keyframe_chunk_bytes(config::kPointsPerChunk) ||
+      cfg.link.heartbeat_period_us == 0 || !(cfg.keyframe.min_distance_m >= 0.0f) ||
+      !(cfg.keyframe.min_rotation_rad >= 0.0f))
+    return Status::kInvalidArgument;
+  Status st = downsampler_.configure(cfg.scan);
+  if (st == Status::kOk) st = follower_.configure(cfg.follower);
+  if (st == Status::kOk) st = link_.configure(cfg);
+  if (st != Status::kOk) return st;
+  cfg_ = cfg;
+  cfg_.T_base_sensor.q = normalized(m.q);
+  selector_.configure(cfg.keyframe);
+  outbox_.configure(cfg.keyframe.max_age_us);
+  bucket_.configure(cfg.link.bandwidth_bytes_per_s, cfg.link.burst_bytes, now);
+
+  scheduler_.reset();
+  const SchedulerConfig& s = cfg.scheduler;
+  // Order matters within one step: receive first (fresh paths, e-stops), then control, then sending.
+  st = scheduler_.add(s.link_period_us, s.link_budget_ticks, &Agent::link_task, this, nullptr);
+  if (st == Status::kOk) st = scheduler_.add(s.control_period_us, s.control_budget_ticks, &Agent::control_task, this, nullptr);
+  if (st == Status::kOk) st = scheduler_.add(s.keyframe_period_us, s.keyframe_budget_ticks, &Agent::keyframe_task, this, nullptr);
+  if (st != Status::kOk) return st;
+  scheduler_.start(now);
+
+  counters_ = AgentCounters{};
+  counters_at_heartbeat_ = AgentCounters{};
+  ingest_stats_ = TaskStats{};
+  scan_open_ = false;
+  have_chunk_stamp_ = false;
+  have_odom_ = false;
+  odom_stamp_ = 0;
+  last_server_rx_ = now;  // the watchdog's grace period starts at boot
+  watchdog_tripped_ = odom_tripped_ = estop_ = false;
+  mode_ = cfg.auto_start ? Mode::kExploring : Mode::kIdle;
+  init_time_ = now;
+  next_heartbeat_ = now;
+  heartbeat_counter_ = 0;
+  have_control_ = false;
+  last_command_ = VelocityCommand{};
+  next_keyframe_id_ = 0;
+  initialized_ = true;
+  return Status::kOk;
+}
+
+AgentState Agent::state() const {
+  if (!initialized_) return AgentState::kUninitialized;
+  if (estop_) return AgentState::kEmergencyStop;
+  if (watchdog_tripped_ || odom_tripped_) return AgentState::kWatchdogStop;
+  switch (mode_) {
+    case Mode::kIdle: return AgentState::kIdle;
+    case Mode::kExploring: return AgentState::kExploring;
+    case Mode::kStopped: return AgentState::kStopped;
+  }
+  return AgentState::kStopped;
+}
+
+// ---------------------------------------------------------------------------------------- inputs
+void Agent::on_scan_chunk(const LidarPoint* points, size_t n, TimeUs stamp) {
+  if (!initialized_) return;
+  const uint32_t t0 = ticks_ != nullptr ? ticks_->now_ticks() : 0;
+  ScanCounters& c = counters_.scan;
+  ++c.chunks;
+  if (points == nullptr) n = 0;
+  if (have_chunk_stamp_ && stamp < last_chunk_stamp_) {
+    ++c.chunks_out_of_order;
+    c.points_in += static_cast<uint32_t>(n);
+    c.dropped_out_of_order += static_cast<uint32_t>(n);
+  } else {
+    if (!scan_open_) {
+      downsampler_.begin_scan();
+      scan_open_ = true;
+    }
+    downsampler_.add(points, n, c);
+    last_chunk_stamp_ = stamp;
+    have_chunk_stamp_ = true;
+  }
+  ingest_stats_.record(ticks_ != nullptr ? ticks_->now_ticks() - t0 : 0, 0);
+}
+
+void Agent::on_end_of_scan(TimeUs stamp) {
+  if (!initialized_) return;
+  const uint32_t t0 = ticks_ != nullptr ? ticks_->now_ticks() : 0;
+  ++counters_.scan.scans;
+  if (!scan_open_) downsampler_.begin_scan();  // a scan without chunks: an empty keyframe if selected
+  scan_open_ = false;                          // the grid stays readable until the next chunk
+  KeyframeCounters& k = counters_.keyframe;
+  if (!have_odom_) {
+    ++k.skipped_no_pose;
+  } else if (!selector_.select(T_A_B_)) {
+    ++k.skipped_no_motion;
+  } else {
+    ++k.made;
+    KeyframeRecord& r = outbox_.reserve(k);
+    r.id = next_keyframe_id_++;
+    r.stamp_us = stamp;
+    r.T_A_S = compose(T_A_B_, cfg_.T_base_sensor);
+    r.T_A_S.q = normalized(r.T_A_S.q);
+    const size_t n = downsampler_.voxel_count();
+    for (size_t i = 0; i < n; ++i) {
+      const Vec3f p = downsampler_.centroid(i);
+      r.points[i] = QuantizedPoint{quantize_axis(p.x), quantize_axis(p.y), quantize_axis(p.z)};
+    }
+    r.count = static_cast<uint16_t>(n);
+    outbox_.push();
+  }
+  ingest_stats_.record(ticks_ != nullptr ? ticks_->now_ticks() - t0 : 0, 0);
+}
+
+void Agent::on_odometry(const Pose3f& T_A_B, TimeUs stamp) {
+  if (!initialized_) return;
+  if (!plausible(T_A_B) || (have_odom_ && stamp < odom_stamp_)) {
+    ++counters_.follower.odometry_rejected;
+    return;
+  }
+  T_A_B_ = T_A_B;
+  odom_stamp_ = stamp;
+  have_odom_ = true;
+}
+
+void Agent::emergency_stop() {
+  if (!initialized_) return;
+  if (!estop_) ++counters_.follower.emergency_stops;
+  estop_ = true;
+  follower_.stop();
+  last_command_ = VelocityCommand{};
+  drive_.command(0.0f, 0.0f);  // at once, not at the next control period
+}
+
+void Agent::step(TimeUs now) {
+  if (initialized_) scheduler_.run_due(now, ticks_);
+}
+
+// ----------------------------------------------------------------------------------------- tasks
+void Agent::link_task(void* self, TimeUs now) { static_cast<Agent*>(self)->run_link(now); }
+void Agent::control_task(void* self, TimeUs now) { static_cast<Agent*>(self)->run_control(now); }
+void Agent::keyframe_task(void* self, TimeUs now) { static_cast<Agent*>(self)->run_keyframe(now); }
+
+void Agent::run_link(TimeUs now) {
+  link_.receive(port_, now, inbox_, counters_.link);
+  if (inbox_.server_heard) last_server_rx_ = now;
+  counters_.follower.paths_rejected_malformed += inbox_.bad_messages;
+  for (const protocol::ControlCommand& cmd : inbox_.commands) handle_command(cmd, now);
+  if (inbox_.path != nullptr) handle_path(*inbox_.path, now);
+  if (now >= next_heartbeat_) {
+    send_heartbeat(now);
+    next_heartbeat_ += cfg_.link.heartbeat_period_us;
+    if (next_heartbeat_ <= now) next_heartbeat_ = now + cfg_.link.heartbeat_period_us;
+  }
+}
+
+void Agent::handle_command(const protocol::ControlCommand& cmd, TimeUs now) {
+  protocol::Ack ack;
+  ack.acked_type = protocol::MsgType::kControlCommand;
+  ack.seq = cmd.seq;
+  FollowerCounters& f = counters_.follower;
+  // An emergency stop is obeyed whatever session it names: stopping is always safe.
+  if (cmd.command == protocol::Command::kEmergencyStop) {
+    emergency_stop();
+    ++f.commands_accepted;
+  } else if (cmd.session != 0 && cmd.session != cfg_.session) {
+    ack.code = Status::kStale;
+    ++f.commands_rejected;
+  } else {
+    switch (cmd.command) {
+      case protocol::Command::kStart:
+      case protocol::Command::kReturnHome:  // the way home comes as a path (kPathReturnHome)
+        if (estop_) {
+          ack.code = Status::kBusy;
+        } else {
+          mode_ = Mode::kExploring;
+        }
+        break;
+      case protocol::Command::kStop:
+        mode_ = Mode::kStopped;
+        follower_.stop();
+        break;
+      case protocol::Command::kClearEmergencyStop:
+        if (estop_) {
+          estop_ = false;
+          mode_ = Mode::kStopped;
+        }
+        break;
+      default:
+        ack.code = Status::kUnsupported;
+        break;
+    }
+    if (ack.code == Status::kOk)
+      ++f.commands_accepted;
+    else
+      ++f.commands_rejected;
+  }
+  link_.send_ack(port_, ack, now, counters_.link);
+}
+
+void Agent::handle_path(const protocol::Path& p, TimeUs now) {
+  FollowerCounters& f = counters_.follower;
+  protocol::Ack ack;
+  ack.acked_type = protocol::MsgType::kIsoTpPhysical;
+  ack.seq = static_cast<uint16_t>(p.sequence);
+  ack.detail = p.sequence;
+  if (p.session != cfg_.session) {
+    ack.code = Status::kStale;
+    ++f.paths_rejected_session;
+  } else if (estop_ || mode_ != Mode::kExploring) {
+    ack.code = Status::kBusy;
+    ++f.paths_rejected_not_running;
+  } else {
+    path_cmd_.seq = p.sequence;
+    path_cmd_.speed_limit_mps = 0.0f;
+    const bool final_stop = p.waypoint_count == 0;
+    // "Stop here" (count 0 with kPathFinal) becomes a one-waypoint path at the current position.
+    if (final_stop && (p.flags & protocol::kPathFinal) == 0) {
+      ack.code = Status::kMalformed;
+    } else if (p.waypoint_count > config::kMaxPathWaypoints) {
+      ack.code = Status::kNoSpace;
+    } else {
+      path_cmd_.count = final_stop ? 1 : p.waypoint_count;
+      if (final_stop) {
+        path_cmd_.waypoints[0] = Waypoint{T_A_B_.t.x, T_A_B_.t.y, 0.0f};
+      } else {
+        for (uint16_t i = 0; i < p.waypoint_count; ++i) {
+          const protocol::Waypoint& w = p.waypoints[i];
+          path_cmd_.waypoints[i] = Waypoint{w.x, w.y, static_cast<float>(w.speed_limit_mm_s) * 0.001f};
+        }
+      }
+      ack.code = follower_.offer(path_cmd_);
+    }
+    if (ack.code == Status::kOk)
+      ++f.paths_accepted;
+    else if (ack.code == Status::kStale)
+      ++f.paths_rejected_stale;
+    else
+      ++f.paths_rejected_malformed;
+  }
+  link_.send_ack(port_, ack, now, counters_.link);
+}
+
+void Agent::send_heartbeat(TimeUs now) {
+  protocol::Heartbeat hb;
+  switch (state()) {
+    case AgentState::kUninitialized: hb.state = protocol::AgentState::kBooting; break;
+    case AgentState::kIdle: hb.state = protocol::AgentState::kIdle; break;
+    case AgentState::kExploring: hb.state = protocol::AgentState::kExploring; break;
+    case AgentState::kStopped:
+    case AgentState::kWatchdogStop: hb.state = protocol::AgentState::kStopped; break;
+    case AgentState::kEmergencyStop: hb.state = protocol::AgentState::kEmergencyStop; break;
+  }
+  hb.counter = heartbeat_counter_;
+  heartbeat_counter_ = static_cast<uint8_t>((heartbeat_counter_ + 1) & 0x0F);
+  hb.error_flags = error_flags(counters_, counters_at_heartbeat_);
+  hb.session = cfg_.session;
+  hb.uptime_ms = static_cast<uint32_t>((now - init_time_) / 1000u);
+  hb.keyframes_sent = static_cast<uint8_t>(counters_.keyframe.sent);
+  link_.send_heartbeat(port_, hb, now, counters_.link);
+  counters_at_heartbeat_ = counters_;
+}
+
+void Agent::run_control(TimeUs now) {
+  FollowerCounters& f = counters_.follower;
+  ++f.control_steps;
+  const TimeUs period = cfg_.scheduler.control_period_us;
+  TimeUs dt_us = have_control_ ? now - last_control_ : period;
+  if (dt_us > 4 * period) dt_us = 4 * period;  // after a stall, do not accelerate as if time had passed
+  last_control_ = now;
+  have_control_ = true;
+
+  if (cfg_.watchdog_us != 0) {
+    const bool silent = now - last_server_rx_ > cfg_.watchdog_us;
+    if (silent && !watchdog_tripped_) {
+      ++f.watchdog_stops;
+      follower_.stop();
+    }
+    watchdog_tripped_ = silent;
+    const bool odom_stale = !have_odom_ || now - odom_stamp_ > cfg_.watchdog_us;
+    if (odom_stale && !odom_tripped_ && have_odom_) {
+      ++f.odometry_timeouts;
+      follower_.stop();
+    }
+    odom_tripped_ = odom_stale && have_odom_;
+  }
+  VelocityCommand cmd;
+  if (!estop_ && !watchdog_tripped_ && !odom_tripped_ && mode_ == Mode::kExploring && have_odom_) {
+    const bool was_active = follower_.active();
+    cmd = follower_.step(planar(T_A_B_), static_cast<float>(static_cast<uint32_t>(dt_us)) * 1e-6f);
+    if (was_active && follower_.completed()) ++f.paths_completed;
+  }
+  last_command_ = cmd;
+  drive_.command(cmd.forward_mps, cmd.yaw_rate_rps);
+}
+
+void Agent::run_keyframe(TimeUs now) {
+  bucket_.refill(now);
+  KeyframeCounters& k = counters_.keyframe;
+  KeyframeRecord* kf = outbox_.front(now, k);
+  if (kf != nullptr && link_.chunk_slot_free()) {
+    const size_t bytes = ServerLink::chunk_bytes(*kf, kf->next_chunk);
+    if (bucket_.try_take(static_cast<uint32_t>(bytes))) {
+      const Result<size_t> sent = link_.send_keyframe_chunk(*kf, kf->next_chunk, now);
+      if (sent.ok()) {
+        k.bytes_sent += static_cast<uint32_t>(*sent);
+        outbox_.chunk_sent(k);
+      } else {
+        outbox_.chunk_failed(k);
+      }
+    } else {
+      ++k.waits_for_tokens;
+    }
+  }
+  link_.transmit(port_, now, counters_.link);
+}
+
+}  // namespace muitare::firmware

@@ -1,0 +1,149 @@
+// The agent firmware core: one object per robot owning all of its buffers (no heap, no globals), so
+// the simulator can run one instance per robot in one process and the MCU one static instance.
+//
+// Data flow (frames: S sensor, B base, A agent odometry frame A_i):
+//   on_scan_chunk(points in S) ─► VoxelDownsampler (crop, self-hit, voxel centroids, point budget)
+//   on_end_of_scan ─► KeyframeSelector (distance / rotation since the last keyframe, pose T_A_B from
+//                     on_odometry) ─► quantize (int16 cm) ─► KeyframeOutbox (bounded, stale dropping)
+//   keyframe task ─► TokenBucket (bandwidth budget) ─► ServerLink: keyframe chunks over ISO-TP to node 0
+//   link task     ◄─ ServerLink: paths (ISO-TP), control commands (e-stop / release), server liveness;
+//                 ─► heartbeat at a fixed rate
+//   control task  ─► PathFollower (pure pursuit) ─► Drive::command(v, w); zero on watchdog / e-stop /
+//                     no path / stale odometry
+//
+// Time is injected: every input carries its TimeUs and step(now) runs the scheduler's due tasks
+// (control 50 Hz, link 500 Hz, keyframe 100 Hz by default). Nothing blocks, nothing allocates after
+// init(); bad input is counted (counters()) and never acted upon.
+//
+// Typical use (simulation, one instance per robot):
+//   static Agent agent(port, drive, &ticks);   // or a member; the object is ~40 KiB
+//   AgentConfig cfg; cfg.node_id = 1; cfg.T_base_sensor = ...;
+//   if (agent.init(cfg, now) != Status::kOk) ...
+//   loop: agent.on_odometry(T_A_B, t); agent.on_scan_chunk(pts, n, t); ... agent.on_end_of_scan(t);
+//         agent.step(now);
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+
+#include "firmware/config.hpp"
+#include "firmware/core/agent_config.hpp"
+#include "firmware/core/agent_counters.hpp"
+#include "firmware/core/follow/path_follower.hpp"
+#include "firmware/core/keyframe/keyframe_outbox.hpp"
+#include "firmware/core/keyframe/keyframe_selector.hpp"
+#include "firmware/core/link/server_link.hpp"
+#include "firmware/core/link/token_bucket.hpp"
+#include "firmware/core/ports.hpp"
+#include "firmware/core/scan/voxel_downsampler.hpp"
+#include "firmware/core/sched/scheduler.hpp"
+#include "shared/can/can_port.hpp"
+#include "shared/core/geometry.hpp"
+#include "shared/core/status.hpp"
+
+namespace muitare::firmware {
+
+enum class AgentState : uint8_t {
+  kUninitialized = 0,
+  kIdle = 1,           // waiting for the server's kStart (skipped with AgentConfig::auto_start)
+  kExploring = 2,      // following paths as they come (stopped while it has none)
+  kStopped = 3,        // kStop received (or e-stop released): holding still, paths refused
+  kWatchdogStop = 4,   // server silent or odometry stale past the watchdog: stopped until both return
+  kEmergencyStop = 5,  // latched until kClearEmergencyStop
+};
+const char* to_string(AgentState s);
+
+// Indices into task_stats().
+enum class TaskId : uint8_t { kLink = 0, kControl = 1, kKeyframe = 2 };
+
+class Agent {
+ public:
+  // The ports must outlive the agent. `ticks` (optional) measures task execution time.
+  Agent(can::Port& server_port, Drive& drive, TickSource* ticks = nullptr);
+  Agent(const Agent&) = delete;
+  Agent& operator=(const Agent&) = delete;
+
+  // Validates the configuration (kInvalidArgument names no field: check the ranges in
+  // agent_config.hpp) and resets every buffer, counter and the scheduler, with tasks phased at `now`.
+  Status init(const AgentConfig& cfg, TimeUs now);
+
+  // --- Inputs (callable any time between steps; cheap, no I/O) ---
+  // A chunk of one scan, sensor frame S. Chunks stamped before the previous chunk are dropped whole.
+  void on_scan_chunk(const LidarPoint* points, size_t n, TimeUs stamp);
+  // The scan is complete: selects, quantizes and queues a keyframe if the base moved enough.
+  void on_end_of_scan(TimeUs stamp);
+  // Base pose in the agent frame A_i (T_A_B). Implausible poses and time going backwards are rejected.
+  void on_odometry(const Pose3f& T_A_B, TimeUs stamp);
+  // Local emergency stop (a button, a bumper): latched like the CAN e-stop, released by the server.
+  void emergency_stop();
+
+  // Runs the due tasks: link (CAN in/out), control (drive command), keyframe (send within budget).
+  void step(TimeUs now);
+
+  // --- Read-outs ---
+  AgentState state() const;
+  const AgentCounters& counters() const { return counters_; }
+  const TaskStats& task_stats(TaskId id) const { return scheduler_.stats(static_cast<size_t>(id)); }
+  const TaskStats& ingest_stats() const { return ingest_stats_; }  // on_scan_chunk + on_end_of_scan
+  const VelocityCommand& last_command() const { return last_command_; }
+  // The last (or current) scan's voxel grid: centroids in S, the leaf it ended at.
+  const VoxelDownsampler& downsampler() const { return downsampler_; }
+  const PathFollower& follower() const { return follower_; }
+  size_t keyframes_queued() const { return outbox_.size(); }
+  const AgentConfig& config() const { return cfg_; }
+
+ private:
+  static void link_task(void* self, TimeUs now);
+  static void control_task(void* self, TimeUs now);
+  static void keyframe_task(void* self, TimeUs now);
+  void run_link(TimeUs now);
+  void run_control(TimeUs now);
+  void run_keyframe(TimeUs now);
+  void handle_command(const protocol::ControlCommand& cmd, TimeUs now);
+  void handle_path(const protocol::Path& path, TimeUs now);
+  void send_heartbeat(TimeUs now);
+  enum class Mode : uint8_t { kIdle, kExploring, kStopped };
+
+  can::Port& port_;
+  Drive& drive_;
+  TickSource* ticks_;
+  AgentConfig cfg_{};
+  bool initialized_ = false;
+
+  // Scan ingest.
+  bool scan_open_ = false;
+  TimeUs last_chunk_stamp_ = 0;
+  bool have_chunk_stamp_ = false;
+  // Odometry.
+  Pose3f T_A_B_{};
+  TimeUs odom_stamp_ = 0;
+  bool have_odom_ = false;
+  // Safety.
+  TimeUs last_server_rx_ = 0;
+  bool watchdog_tripped_ = false;
+  bool odom_tripped_ = false;
+  bool estop_ = false;
+  Mode mode_ = Mode::kIdle;
+  TimeUs init_time_ = 0;
+  TimeUs next_heartbeat_ = 0;
+  uint8_t heartbeat_counter_ = 0;
+  AgentCounters counters_at_heartbeat_{};
+  LinkInbox inbox_;
+  PathCommand path_cmd_;
+  TimeUs last_control_ = 0;
+  bool have_control_ = false;
+  VelocityCommand last_command_{};
+  uint32_t next_keyframe_id_ = 0;
+
+  AgentCounters counters_{};
+  TaskStats ingest_stats_{};
+  Scheduler scheduler_;
+  VoxelDownsampler downsampler_;
+  KeyframeSelector selector_;
+  KeyframeOutbox outbox_;
+  TokenBucket bucket_;
+  PathFollower follower_;
+  ServerLink link_;
+};
+
+}  // namespace muitare::firmware

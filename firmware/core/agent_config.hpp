@@ -1,0 +1,80 @@
+// Run-time parameters of one agent, with every default in one struct (as KISS-ICP keeps its config).
+// Capacities are compile-time (firmware/config.hpp); these are the tunables within them.
+// Frames: S = lidar sensor frame, B = robot base frame, A = the agent's odometry frame A_i.
+#pragma once
+
+#include <cstdint>
+
+#include "firmware/config.hpp"
+#include "shared/core/geometry.hpp"
+
+namespace muitare::firmware {
+
+struct ScanFilterConfig {
+  float min_range_m = 0.5f;    // closer returns are dropped (too_near)
+  float max_range_m = 60.0f;   // farther returns are dropped (too_far); must be < 1000 x leaf_size_m
+  float min_z_m = -3.0f;       // sensor-frame height crop (ground / ceiling); outside: dropped (height)
+  float max_z_m = 3.0f;
+  // Self-hit box in the sensor frame: returns off the robot's own body (mast, chassis) are dropped.
+  Vec3f self_box_min{-0.6f, -0.4f, -1.0f};
+  Vec3f self_box_max{0.3f, 0.4f, 0.2f};
+  float leaf_size_m = 0.2f;    // base voxel edge; doubled while a scan has more voxels than the budget
+  uint16_t point_budget = config::kMaxKeyframePoints;  // <= kMaxKeyframePoints
+};
+
+struct KeyframeConfig {
+  float min_distance_m = 1.0f;     // a new keyframe once the base moved this far since the last one,
+  float min_rotation_rad = 0.35f;  // or turned this much (about 20 degrees)
+  TimeUs max_age_us = 2'000'000;   // a keyframe still unsent after this long is dropped as stale
+};
+
+struct LinkConfig {
+  uint32_t bandwidth_bytes_per_s = 20'000;  // token-bucket rate for keyframe payload bytes
+  uint32_t burst_bytes = 4'000;             // bucket depth
+  TimeUs heartbeat_period_us = 500'000;     // 2 Hz heartbeat
+  bool can_fd = true;                       // CAN FD frames (64 B) or classic (8 B)
+};
+
+struct FollowerConfig {
+  float max_speed_mps = 1.5f;         // clamped to config::kTopSpeedMps
+  float max_accel_mps2 = 1.0f;
+  float max_decel_mps2 = 1.5f;
+  float max_yaw_rate_rps = 1.2f;
+  float max_lateral_accel_mps2 = 1.0f;  // slows for sharp turns: v^2 * curvature <= this
+  float lookahead_min_m = 0.6f;
+  float lookahead_max_m = 2.5f;
+  float lookahead_time_s = 0.8f;        // lookahead = clamp(v * this, min, max)
+  float goal_tolerance_m = 0.2f;        // path done within this distance of the last waypoint
+  float turn_in_place_rad = 1.0f;       // heading error above this: stop and turn first
+  float max_waypoint_coord_m = 5000.0f; // paths with coordinates beyond this are malformed
+  float max_waypoint_gap_m = 50.0f;     // and with waypoints farther apart than this
+};
+
+struct SchedulerConfig {
+  TimeUs control_period_us = 20'000;   // 50 Hz trajectory follower
+  TimeUs link_period_us = 2'000;       // CAN receive / ISO-TP progress / heartbeat
+  TimeUs keyframe_period_us = 10'000;  // keyframe selection, quantization, queueing
+  // Budgets for the overrun counters, in ticks of the injected TickSource (ns on Linux,
+  // instructions / 40 on the MCU under QEMU). 0 = no overrun accounting.
+  uint32_t control_budget_ticks = 0;
+  uint32_t link_budget_ticks = 0;
+  uint32_t keyframe_budget_ticks = 0;
+};
+
+struct AgentConfig {
+  uint8_t node_id = 1;    // CAN node, 1..protocol::kMaxAgents (0 is the server)
+  uint16_t session = 1;   // boot id, nonzero, new at every boot: a new session means a new origin A_i
+  bool auto_start = false; // follow paths without waiting for the server's kStart command
+  Pose3f T_base_sensor;   // fixed lidar mount: sensor frame S into base frame B
+  // Stop when nothing addressed to this agent (or broadcast) came from the server for this long, or
+  // when odometry is older than this. 0 disables both (tests, bench); the server must then talk at
+  // least this often (paths, control commands, acks, ISO-TP flow control all count).
+  TimeUs watchdog_us = 1'000'000;
+  ScanFilterConfig scan;
+  KeyframeConfig keyframe;
+  LinkConfig link;
+  FollowerConfig follower;
+  SchedulerConfig scheduler;
+};
+
+}  // namespace muitare::firmware
