@@ -85,12 +85,15 @@ class Sender {
   // Copies the message in and starts the transfer. kBusy while one runs, kInvalidArgument for an empty
   // message, kNoSpace when it exceeds the buffer.
   Status start(const uint8_t* data, size_t len, TimeUs now);
-  // Records a flow-control frame (payload of the CAN frame). Ignored unless waiting for one.
-  void on_flow_control(const uint8_t* data, size_t can_dl, TimeUs now);
-  // Sends what is due. Returns true once when the transfer ends; *result says how.
-  bool step(TimeUs now, can::Port& port, NResult* result);
-  // Earliest time step() has something to do (a timeout or a CF after STmin); 0 when it can act now,
-  // UINT64_MAX when idle.
+  // Records a flow-control frame (payload of the CAN frame). Returns false (ignored) unless waiting
+  // for one and it is at least 3 bytes long.
+  bool on_flow_control(const uint8_t* data, size_t can_dl);
+  // Sends what is due (to the port), runs N_As and N_Bs.
+  void step(TimeUs now, can::Port& port);
+  // The end of the last transfer (kOk or the failure), once; false when none is pending.
+  bool pop_end(NResult* result);
+  // Earliest time step() has something to do: <= now when it can act at once (a frame is due or a
+  // flow control waits to be processed), a timeout or the STmin gate otherwise, UINT64_MAX when idle.
   TimeUs next_wakeup() const;
 
   TxState state() const { return state_; }
@@ -99,9 +102,8 @@ class Sender {
   void abort() { state_ = TxState::kIdle; }
 
  private:
-  bool send_frame(const uint8_t* payload, size_t n, TimeUs now, can::Port& port, NResult* result,
-                  bool* done);
-  bool finish(NResult r, NResult* result);
+  can::SendResult send_frame(const uint8_t* payload, size_t n, TimeUs now, can::Port& port) const;
+  void finish(NResult r);
 
   uint8_t* buf_;
   size_t cap_;
@@ -122,6 +124,8 @@ class Sender {
   uint8_t fc_status_ = 0;
   uint8_t fc_bs_ = 0;
   uint8_t fc_stmin_ = 0;
+  bool ended_ = false;      // an end not yet popped
+  NResult end_ = NResult::kOk;
 };
 
 enum class RxState : uint8_t { kIdle, kSendFlowControl, kWaitConsecutive, kComplete };
@@ -132,12 +136,14 @@ class Receiver {
   void configure(const Config* cfg, uint32_t tx_id) { cfg_ = cfg; tx_id_ = tx_id; }
 
   // Parses a SF, FF or CF (payload of the CAN frame, can_dl bytes). Returns true when the frame was
-  // taken; false when it was ignored (not expected now, or malformed outside a transfer). A transfer
-  // it ends (complete, aborted) is reported by the next step().
+  // taken; false when it was ignored (not expected now, or malformed outside a transfer). What it ends
+  // (a completed message, an aborted reception) is reported by pop_end().
   bool on_frame(const uint8_t* data, size_t can_dl, TimeUs now);
-  // Sends the owed flow-control frame, runs N_Ar and N_Cr. Returns true once per ended reception
-  // (complete: kOk, or the failure); *result says how, *size the message length (FF_DL / SF_DL).
-  bool step(TimeUs now, can::Port& port, NResult* result, size_t* size);
+  // Sends the owed flow-control frame, runs N_Ar and N_Cr.
+  void step(TimeUs now, can::Port& port);
+  // Ended receptions, oldest first: kOk for a completed message (now held, see message()), or the
+  // failure; *size is the announced message length.
+  bool pop_end(NResult* result, size_t* size);
   TimeUs next_wakeup() const;
 
   RxState state() const { return state_; }
@@ -147,6 +153,14 @@ class Receiver {
 
  private:
   void fail(NResult r);
+  void push_end(NResult r, size_t size);
+  bool send_flow_control(FlowStatus fs, TimeUs now, can::Port& port) const;
+
+  struct End {
+    NResult result = NResult::kOk;
+    size_t size = 0;
+  };
+  static constexpr size_t kMaxEnds = 4;  // one on_frame() can end at most two receptions
 
   uint8_t* buf_;
   size_t cap_;
@@ -155,16 +169,16 @@ class Receiver {
   RxState state_ = RxState::kIdle;
   size_t len_ = 0;        // FF_DL / SF_DL
   size_t received_ = 0;
-  size_t rx_dl_ = 8;      // CAN_DL of the first frame
+  size_t rx_dl_ = 8;      // RX_DL: CAN_DL of the first frame
   uint8_t next_sn_ = 1;
   uint8_t in_block_ = 0;
-  FlowStatus fc_to_send_ = FlowStatus::kContinueToSend;
-  TimeUs due_since_ = 0;  // N_Ar
+  TimeUs due_since_ = 0;  // when the owed FC became due (N_Ar)
   TimeUs cf_deadline_ = 0;
-  bool ended_ = false;    // an end (complete or failure) not yet reported by step()
-  NResult end_result_ = NResult::kOk;
-  size_t end_size_ = 0;
-  bool announce_complete_ = false;
+  bool overflow_owed_ = false;  // an FC OVFLW is owed for a first frame we cannot take
+  TimeUs overflow_due_since_ = 0;
+  End ends_[kMaxEnds];
+  size_t n_ends_ = 0;
+  size_t first_end_ = 0;
 };
 
 // ------------------------------------------------------------------------------------------------

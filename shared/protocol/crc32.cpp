@@ -1,0 +1,28 @@
+#include "shared/protocol/crc32.hpp"
+
+#include <array>
+
+namespace muitare::protocol {
+namespace {
+
+// 1 KB table built at compile time (lives in flash on the MCU).
+constexpr std::array<uint32_t, 256> make_table() {
+  std::array<uint32_t, 256> t{};
+  for (uint32_t i = 0; i < 256; ++i) {
+    uint32_t c = i;
+    for (int k = 0; k < 8; ++k) c = (c & 1u) ? 0xEDB88320u ^ (c >> 1) : c >> 1;
+    t[i] = c;
+  }
+  return t;
+}
+constexpr std::array<uint32_t, 256> kTable = make_table();
+
+}  // namespace
+
+uint32_t crc32(const uint8_t* data, size_t len, uint32_t previous) {
+  uint32_t c = previous ^ 0xFFFFFFFFu;
+  for (size_t i = 0; i < len; ++i) c = kTable[(c ^ data[i]) & 0xFFu] ^ (c >> 8);
+  return c ^ 0xFFFFFFFFu;
+}
+
+}  // namespace muitare::protocol

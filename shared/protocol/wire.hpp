@@ -1,0 +1,32 @@
+// Little-endian byte access for the codecs (internal to shared/protocol). memcpy-based, so unaligned
+// buffers are fine on every target; both targets (x86-64, Cortex-M4) are little-endian.
+#pragma once
+
+#include <cmath>
+#include <cstddef>
+#include <cstdint>
+#include <cstring>
+
+static_assert(__BYTE_ORDER__ == __ORDER_LITTLE_ENDIAN__, "the wire format is little-endian; so is every target");
+
+namespace muitare::protocol::wire {
+
+inline void put_u16(uint8_t* p, uint16_t v) { std::memcpy(p, &v, 2); }
+inline void put_u32(uint8_t* p, uint32_t v) { std::memcpy(p, &v, 4); }
+inline void put_u64(uint8_t* p, uint64_t v) { std::memcpy(p, &v, 8); }
+inline void put_f32(uint8_t* p, float v) { std::memcpy(p, &v, 4); }
+inline uint16_t get_u16(const uint8_t* p) { uint16_t v; std::memcpy(&v, p, 2); return v; }
+inline uint32_t get_u32(const uint8_t* p) { uint32_t v; std::memcpy(&v, p, 4); return v; }
+inline uint64_t get_u64(const uint8_t* p) { uint64_t v; std::memcpy(&v, p, 8); return v; }
+inline float get_f32(const uint8_t* p) { float v; std::memcpy(&v, p, 4); return v; }
+
+// Rounds v / step to the nearest integer and saturates into [lo, hi]; NaN gives 0.
+inline int32_t quantize(float v, float step, int32_t lo, int32_t hi) {
+  if (std::isnan(v)) return 0;
+  const double q = std::nearbyint(static_cast<double>(v) / static_cast<double>(step));
+  if (q < lo) return lo;
+  if (q > hi) return hi;
+  return static_cast<int32_t>(q);
+}
+
+}  // namespace muitare::protocol::wire
