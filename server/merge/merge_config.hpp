@@ -1,0 +1,81 @@
+// Every tunable of sub-map merging in one value, each default with its meaning in the MUI-TARE paper
+// (Section "Adaptive Map Merging", eq. 1-3, Algorithms 1-2). Units: metres, seconds, radians.
+#pragma once
+
+#include <cstdint>
+
+#include "server/merge/scan_context.hpp"
+#include "server/registration/icp.hpp"
+
+namespace muitare::server::merge {
+
+// How a detected overlap becomes a merge. All three run behind the same MergeEngine interface.
+enum class MergeStrategy : uint8_t {
+  kMuiTare,  // adaptive (paper Alg. 1-2): merge at once when w >= threshold, else verify actively
+  kSmmr,     // aggressive baseline (SMMR-style): merge as soon as an overlap is detected and ICP converges
+  kTrust,    // conservative baseline (TRUST-Explorer-style): always repeat trust_repeat_distance_m of the
+             // other agent's trajectory, then merge if the repetition confirmed the overlap
+};
+
+const char* to_string(MergeStrategy s);
+bool parse_strategy(const char* name, MergeStrategy* out);  // "mui-tare", "smmr", "trust"
+
+struct MergeConfig {
+  MergeStrategy strategy = MergeStrategy::kMuiTare;
+
+  // --- Inner connection, eq. 1: w = exp(-(||F_i - F_j||^2 + C_w) / (2 L^2 + eps)).
+  // ||F_i - F_j||^2 is the squared norm of the stacked descriptor differences over the overlap, i.e. the
+  // sum over matched keyframe pairs of the squared Scan Context distance (each in [0, 1]); L is the
+  // number of matched keyframe pairs. With these defaults a clean overlap (distance ~0.2 per pair) gives
+  // w = 0.33 at L = 3 and reaches w_thresh = 0.8 at L = 7.
+  double C_w = 20.0;    // prior cost of an overlap: the shorter the sequence, the less it is trusted
+  double eps = 1e-6;    // keeps eq. 1 finite at L = 0
+  double merge_threshold = 0.8;  // w_thresh: segments with w >= this are clustered into one sub-map
+
+  // --- Travel estimate, eq. 2: dist = C_w (1/ln w_t - 1/ln w_thresh), in metres along the other
+  // agent's transformed key poses; clamped to [min, max] because eq. 2 is unbounded near w = 1 and w = 0.
+  double min_verify_distance_m = 5.0;
+  double max_verify_distance_m = 60.0;
+
+  // --- Verification gain, eq. 3: G = (w_t - w_t0 + C_eps) / (|t - t0| + eps_gain).
+  // A false overlap adds no consistent matches, so G decays like C_eps / dt and is rejected after about
+  // C_eps / gain_threshold seconds of active merge without progress (here 30 s).
+  double C_eps = 0.3;
+  double gain_eps = 1.0;           // seconds; bounds G right after t0
+  double gain_threshold = 0.01;    // 1/s: below this the connection is removed from the graph G
+
+  // --- Place recognition (AutoMerge's data association, here Scan Context).
+  ScanContextConfig descriptor;
+  int retrieval_candidates = 5;        // ring-key nearest neighbours per other segment, re-ranked by full SC
+  double match_distance = 0.30;        // SC distance below which two keyframes are a match
+  int min_sequence_length = 3;         // L at which a matched sequence becomes a candidate connection
+  int max_sequence_gap = 2;            // keyframes a sequence may skip on either side and stay consecutive
+  // IsMatchValid: the per-pair relative transforms of a sequence must agree.
+  double sequence_translation_tolerance_m = 2.0;
+  double sequence_yaw_tolerance_rad = 0.20;
+  // Extension of a live candidate: a new keyframe predicted (through T) within this radius of a keyframe
+  // of the other segment, and matching it, adds one pair to the overlap.
+  double extension_radius_m = 3.0;
+
+  // --- Transform (ICP between the associated clouds, started from the descriptor yaw).
+  registration::IcpConfig icp;
+  double icp_min_inlier_ratio = 0.5;   // below this the transform estimate is not trusted (candidate rejected)
+  int icp_max_keyframes = 8;           // keyframes of each side accumulated into the ICP clouds
+  double icp_voxel_m = 0.3;            // downsampling of the accumulated clouds before ICP
+
+  // --- Active verification (Alg. 2).
+  double overlap_reached_radius_m = 2.0;   // BackToOverlap ends when the agent is this close to the overlap
+  double waypoint_spacing_m = 1.0;         // spacing of the waypoints handed to the planner
+  double trajectory_link_radius_m = 1.5;   // own-trajectory graph: keyframes this close are linked (A*)
+  double back_to_overlap_timeout_s = 600;  // an agent that cannot get back is released, candidate rejected
+  double active_merge_timeout_s = 600;     // hard bound on one active merge
+
+  // --- Baseline trust: length of the other agent's trajectory always repeated before merging.
+  double trust_repeat_distance_m = 30.0;
+
+  // --- Sub-map consistency: a merged edge that closes a cycle must agree with the sub-map's transforms.
+  double cycle_translation_tolerance_m = 0.5;
+  double cycle_rotation_tolerance_rad = 0.035;  // 2 degrees
+};
+
+}  // namespace muitare::server::merge

@@ -1,0 +1,689 @@
+#include "server/merge/merge_engine.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <map>
+#include <numbers>
+#include <set>
+
+#include "server/merge/inner_connection.hpp"
+#include "server/merge/ring_key_index.hpp"
+#include "server/merge/sequence_matching.hpp"
+#include "server/merge/submap_graph.hpp"
+#include "server/registration/voxel_downsample.hpp"
+
+namespace muitare::server::merge {
+
+const char* to_string(MergeStrategy s) {
+  switch (s) {
+    case MergeStrategy::kMuiTare: return "mui-tare";
+    case MergeStrategy::kSmmr: return "smmr";
+    case MergeStrategy::kTrust: return "trust";
+  }
+  return "unknown";
+}
+
+bool parse_strategy(const char* name, MergeStrategy* out) {
+  if (name == nullptr || out == nullptr) return false;
+  for (auto s : {MergeStrategy::kMuiTare, MergeStrategy::kSmmr, MergeStrategy::kTrust}) {
+    if (std::strcmp(name, to_string(s)) == 0) {
+      *out = s;
+      return true;
+    }
+  }
+  return false;
+}
+
+const char* to_string(CandidateState s) {
+  switch (s) {
+    case CandidateState::kDetected: return "detected";
+    case CandidateState::kBackToOverlap: return "back-to-overlap";
+    case CandidateState::kActiveMerge: return "active-merge";
+    case CandidateState::kMerged: return "merged";
+    case CandidateState::kRejected: return "rejected";
+  }
+  return "unknown";
+}
+
+const char* to_string(RejectReason r) {
+  switch (r) {
+    case RejectReason::kNone: return "none";
+    case RejectReason::kIcpFailed: return "icp-failed";
+    case RejectReason::kLowGain: return "low-gain";
+    case RejectReason::kInconsistentCycle: return "inconsistent-cycle";
+    case RejectReason::kTimeout: return "timeout";
+    case RejectReason::kNotConfirmed: return "not-confirmed";
+    case RejectReason::kSegmentEnded: return "segment-ended";
+  }
+  return "unknown";
+}
+
+const char* to_string(MergeEvent::Kind k) {
+  switch (k) {
+    case MergeEvent::Kind::kCandidateDetected: return "candidate-detected";
+    case MergeEvent::Kind::kVerificationStarted: return "verification-started";
+    case MergeEvent::Kind::kActiveMergeStarted: return "active-merge-started";
+    case MergeEvent::Kind::kMerged: return "merged";
+    case MergeEvent::Kind::kRejected: return "rejected";
+    case MergeEvent::Kind::kAgentReleased: return "agent-released";
+  }
+  return "unknown";
+}
+
+namespace {
+
+struct SegmentData {
+  std::vector<ScanContext> descriptors;  // parallel to the segment's keyframes
+  RingKeyIndex index;
+  explicit SegmentData(int rings) : index(rings) {}
+};
+
+// One candidate inner connection between segment a (query side of the sequence) and segment b.
+struct Candidate {
+  uint64_t id = 0;
+  SegmentId a, b;
+  std::vector<KeyframeMatch> pairs;  // query_index in a, target_index in b
+  std::set<size_t> matched_a, matched_b;
+  double sq_sum = 0;
+  Eigen::Isometry3d T_Aa_Ab = Eigen::Isometry3d::Identity();
+  CandidateState state = CandidateState::kDetected;
+  RejectReason reason = RejectReason::kNone;
+  AgentId verifier = 0;
+  SegmentId verifier_segment;
+  double phase_start_s = 0;
+  double verify_start_s = 0;
+  double t0 = 0, w0 = 0;
+  int L0 = 0;
+  double gain = 0;
+  double travelled_m = 0, active_travelled_m = 0, verify_time_s = 0;
+  std::vector<Eigen::Vector3d> path;
+  double planned_distance_m = 0;
+  std::set<size_t> visited_other;  // keyframes of the other side passed during active merge
+
+  int L() const { return static_cast<int>(pairs.size()); }
+  bool live() const { return state != CandidateState::kMerged && state != CandidateState::kRejected; }
+  bool involves(SegmentId s) const { return a == s || b == s; }
+};
+
+struct RejectedConnection {
+  SegmentId a, b;
+  Eigen::Isometry3d T_Aa_Ab;
+};
+
+double path_length(const Eigen::Vector3d& from, const std::vector<Eigen::Vector3d>& path) {
+  double len = 0;
+  Eigen::Vector3d cur = from;
+  for (const auto& p : path) {
+    len += (p - cur).norm();
+    cur = p;
+  }
+  return len;
+}
+
+bool transforms_close(const Eigen::Isometry3d& A, const Eigen::Isometry3d& B, double t_m, double r_rad) {
+  const auto e = cycle_error(A, B);
+  return e.translation_m <= t_m && e.rotation_rad <= r_rad;
+}
+
+}  // namespace
+
+struct MergeEngine::Impl {
+  MergeConfig cfg;
+  KeyframeStore store;
+  std::map<SegmentId, SegmentData> data;
+  std::map<std::pair<SegmentId, SegmentId>, SequenceTracker> trackers;  // (query, target)
+  std::vector<Candidate> candidates;
+  std::vector<RejectedConnection> rejected;
+  std::set<std::pair<SegmentId, SegmentId>> merged_pairs;
+  SubmapGraph graph;
+  std::vector<SubMap> submaps;
+  std::vector<VerificationRequest> requests;
+  std::vector<MergeEvent> events;
+  std::map<AgentId, Eigen::Vector3d> positions;  // latest body position in the agent's current frame
+  MergeStats stats;
+  uint64_t next_candidate = 1;
+  double now_s = 0;
+
+  explicit Impl(MergeConfig c) : cfg(std::move(c)) {}
+
+  double w_of(const Candidate& c) const { return inner_connection(c.sq_sum, c.L(), cfg.C_w, cfg.eps); }
+
+  const StoredKeyframe& kf(SegmentId s, size_t i) const { return store.segment(s)->keyframes[i]; }
+
+  void emit(MergeEvent::Kind kind, const Candidate& c, AgentId agent = 0) {
+    MergeEvent e;
+    e.kind = kind;
+    e.time_s = now_s;
+    e.candidate = c.id;
+    e.a = c.a;
+    e.b = c.b;
+    e.T_Aa_Ab = c.T_Aa_Ab;
+    e.w = w_of(c);
+    e.agent = agent;
+    e.reason = c.reason;
+    events.push_back(e);
+  }
+
+  // --- keyframes -------------------------------------------------------------------------------------
+
+  KeyframeVerdict add_keyframe(const Keyframe& k) {
+    const AddOutcome out = store.add(k);
+    switch (out.verdict) {
+      case KeyframeVerdict::kAccepted: ++stats.keyframes_accepted; break;
+      case KeyframeVerdict::kEmpty: ++stats.rejected_empty; break;
+      case KeyframeVerdict::kNonFinitePose: ++stats.rejected_nonfinite; break;
+      case KeyframeVerdict::kDuplicate: ++stats.rejected_duplicate; break;
+      case KeyframeVerdict::kOutOfOrder: ++stats.rejected_out_of_order; break;
+      case KeyframeVerdict::kBadAgent: ++stats.rejected_bad_agent; break;
+    }
+    stats.nonfinite_points_dropped += out.dropped_points;
+    if (out.verdict != KeyframeVerdict::kAccepted) return out.verdict;
+    if (out.new_segment) {
+      graph.add_segment(out.segment);
+      data.emplace(out.segment, SegmentData(cfg.descriptor.rings));
+      // A reboot: the agent's frame changed, so it cannot go on verifying in its old frame.
+      for (auto& c : candidates) {
+        if (c.live() && c.verifier == k.agent && !(c.verifier_segment == out.segment)) back_to_detected(c);
+      }
+      rebuild_submaps();
+    }
+    auto& d = data.at(out.segment);
+    d.descriptors.push_back(make_scan_context(kf(out.segment, out.index).points_S, cfg.descriptor));
+    d.index.add(d.descriptors.back().ring_key);
+    process_new_keyframe(out.segment, out.index);
+    return out.verdict;
+  }
+
+  void process_new_keyframe(SegmentId s, size_t i) {
+    std::set<SegmentId> busy_pairs;
+    for (auto& c : candidates) {
+      if (!c.live() || !c.involves(s)) continue;
+      busy_pairs.insert(c.a == s ? c.b : c.a);
+      try_extend(c, s, i);
+    }
+    const ScanContext& desc = data.at(s).descriptors[i];
+    for (const SegmentId other : store.segment_ids()) {
+      if (other == s || busy_pairs.count(other) || merged_pairs.count({std::min(s, other), std::max(s, other)})) {
+        continue;
+      }
+      const auto& od = data.at(other);
+      if (od.descriptors.empty()) continue;
+      auto& tracker = trackers.try_emplace({s, other}, cfg.max_sequence_gap).first->second;
+      // Candidates: ring-key neighbours plus the continuation of open sequences (local search).
+      std::set<size_t> pool;
+      for (const auto& [j, d2] : od.index.nearest(desc.ring_key, static_cast<size_t>(cfg.retrieval_candidates))) {
+        pool.insert(j);
+      }
+      for (const MatchedSequence* seq : tracker.open_at(i)) {
+        const long t = static_cast<long>(seq->pairs.back().target_index);
+        for (long j = t - cfg.max_sequence_gap - 1; j <= t + cfg.max_sequence_gap + 1; ++j) {
+          if (j >= 0 && j < static_cast<long>(od.descriptors.size())) pool.insert(static_cast<size_t>(j));
+        }
+      }
+      KeyframeMatch best;
+      bool found = false;
+      for (size_t j : pool) {
+        const ScanContextMatch m = compare(desc, od.descriptors[j]);
+        if (m.distance < cfg.match_distance && (!found || m.distance < best.distance)) {
+          best = KeyframeMatch{i, j, m.distance, m.yaw_rad};
+          found = true;
+        }
+      }
+      if (!found) continue;
+      ++stats.place_matches;
+      const MatchedSequence seq = tracker.add(best);
+      if (seq.length() >= cfg.min_sequence_length) {
+        tracker.erase_ending_with(seq.pairs.back());
+        try_create_candidate(s, other, seq);
+      }
+    }
+  }
+
+  void try_extend(Candidate& c, SegmentId s, size_t i) {
+    const bool s_is_a = c.a == s;
+    const SegmentId other = s_is_a ? c.b : c.a;
+    const Eigen::Isometry3d T_Aother_As = s_is_a ? c.T_Aa_Ab.inverse() : c.T_Aa_Ab;
+    const Eigen::Isometry3d T_Aother_Snew = T_Aother_As * kf(s, i).T_A_S;
+    const Segment& os = *store.segment(other);
+    const size_t j = nearest_keyframe(os, T_Aother_Snew.translation());
+    if (j >= os.keyframes.size()) return;
+    if ((os.keyframes[j].position_A() - T_Aother_Snew.translation()).norm() > cfg.extension_radius_m) return;
+    if ((s_is_a ? c.matched_b : c.matched_a).count(j) || (s_is_a ? c.matched_a : c.matched_b).count(i)) return;
+    // Yaw prior from the transform: T_Sj_Snew, in sectors.
+    const double yaw = yaw_of(os.keyframes[j].T_A_S.inverse() * T_Aother_Snew);
+    const double sector = 2.0 * std::numbers::pi / cfg.descriptor.sectors;
+    const int prior = static_cast<int>(std::lround(yaw / sector));
+    const ScanContextMatch m = compare(data.at(s).descriptors[i], data.at(other).descriptors[j], prior, 3);
+    if (m.distance >= cfg.match_distance) return;
+    ++stats.place_matches;
+    add_pair(c, s_is_a ? KeyframeMatch{i, j, m.distance, m.yaw_rad} : KeyframeMatch{j, i, m.distance, -m.yaw_rad});
+  }
+
+  static void add_pair(Candidate& c, const KeyframeMatch& m) {
+    c.pairs.push_back(m);
+    c.matched_a.insert(m.query_index);
+    c.matched_b.insert(m.target_index);
+    c.sq_sum += m.distance * m.distance;
+  }
+
+  void try_create_candidate(SegmentId s, SegmentId other, const MatchedSequence& seq) {
+    const Segment& qs = *store.segment(s);
+    const Segment& ts = *store.segment(other);
+    std::vector<Eigen::Isometry3d> pair_T;  // T_Aother_As per pair
+    for (const auto& p : seq.pairs) {
+      pair_T.push_back(pair_transform(qs.keyframes[p.query_index].T_A_S, ts.keyframes[p.target_index].T_A_S, p.yaw_rad));
+    }
+    const double q_path = qs.keyframes[seq.pairs.back().query_index].path_length_m -
+                          qs.keyframes[seq.pairs.front().query_index].path_length_m;
+    const double t_path = std::abs(ts.keyframes[seq.pairs.back().target_index].path_length_m -
+                                   ts.keyframes[seq.pairs.front().target_index].path_length_m);
+    if (!is_match_valid(pair_T, q_path, t_path, cfg.sequence_translation_tolerance_m, cfg.sequence_yaw_tolerance_rad)) {
+      ++stats.sequences_invalid;
+      return;
+    }
+    Candidate c;
+    c.a = s;
+    c.b = other;
+    c.T_Aa_Ab = pair_T[pair_T.size() / 2].inverse();
+    // A connection already removed from G is not detected again (the aliased place keeps matching).
+    for (const auto& r : rejected) {
+      const bool same = (r.a == c.a && r.b == c.b);
+      const bool swapped = (r.a == c.b && r.b == c.a);
+      if (!same && !swapped) continue;
+      const Eigen::Isometry3d T = same ? r.T_Aa_Ab : r.T_Aa_Ab.inverse();
+      if (transforms_close(T, c.T_Aa_Ab, 3.0, 0.3)) return;
+    }
+    for (const auto& p : seq.pairs) add_pair(c, p);
+    c.id = next_candidate++;
+    ++stats.candidates;
+    const bool icp_ok = refine_transform(c);
+    candidates.push_back(std::move(c));
+    Candidate& added = candidates.back();
+    emit(MergeEvent::Kind::kCandidateDetected, added);
+    if (!icp_ok) reject(added, RejectReason::kIcpFailed);
+  }
+
+  // ICP between the associated clouds (b's overlap keyframes onto a's), from the current estimate
+  // (itself from the descriptor yaw). Updates T_Aa_Ab on success.
+  bool refine_transform(Candidate& c) {
+    const size_t n = c.pairs.size();
+    const size_t take = std::min(n, static_cast<size_t>(std::max(1, cfg.icp_max_keyframes)));
+    std::vector<Eigen::Vector3f> src, tgt;
+    std::set<size_t> used_a, used_b;
+    for (size_t k = 0; k < take; ++k) {
+      const auto& p = c.pairs[take > 1 ? k * (n - 1) / (take - 1) : n / 2];
+      if (used_a.insert(p.query_index).second) {
+        const auto& ka = kf(c.a, p.query_index);
+        for (const auto& q : ka.points_S) tgt.push_back((ka.T_A_S * q.cast<double>()).cast<float>());
+      }
+      if (used_b.insert(p.target_index).second) {
+        const auto& kb = kf(c.b, p.target_index);
+        for (const auto& q : kb.points_S) src.push_back((kb.T_A_S * q.cast<double>()).cast<float>());
+      }
+    }
+    const std::vector<registration::IcpStage> stages = {{2.0 * cfg.icp_voxel_m, 3.0 * cfg.icp.max_correspondence_m},
+                                                        {cfg.icp_voxel_m, cfg.icp.max_correspondence_m}};
+    const auto r = registration::align_coarse_to_fine(src, tgt, c.T_Aa_Ab, stages, cfg.icp);
+    if (!r.converged || r.inlier_ratio < cfg.icp_min_inlier_ratio) return false;
+    c.T_Aa_Ab = r.T_target_source;
+    return true;
+  }
+
+  // --- state machine ---------------------------------------------------------------------------------
+
+  void update(double now, const std::vector<AgentPose>& poses) {
+    now_s = now;
+    for (const auto& p : poses) {
+      if (!p.T_A_B.matrix().allFinite()) continue;
+      const Eigen::Vector3d pos = p.T_A_B.translation();
+      for (auto& c : candidates) {
+        if (c.live() && c.verifier == p.agent) {
+          const auto it = positions.find(p.agent);
+          const double step = it == positions.end() ? 0.0 : (pos - it->second).norm();
+          c.travelled_m += step;
+          if (c.state == CandidateState::kActiveMerge) c.active_travelled_m += step;
+        }
+      }
+      positions[p.agent] = pos;
+    }
+    for (auto& c : candidates) {
+      if (c.live()) step(c);
+      if (c.verifier != 0) c.verify_time_s = now_s - c.verify_start_s;
+    }
+    rebuild_requests();
+  }
+
+  std::optional<Eigen::Vector3d> position_of(AgentId agent) const {
+    const auto it = positions.find(agent);
+    if (it == positions.end()) return std::nullopt;
+    return it->second;
+  }
+
+  bool busy(AgentId agent) const {
+    return std::any_of(candidates.begin(), candidates.end(), [&](const Candidate& c) { return c.live() && c.verifier == agent; });
+  }
+
+  // Own-side overlap keyframes of a candidate for the segment `side`.
+  const std::set<size_t>& overlap_of(const Candidate& c, SegmentId side) const {
+    return side == c.a ? c.matched_a : c.matched_b;
+  }
+
+  // Path back to the overlap along the agent's own trajectory (A* on its trajectory graph).
+  std::vector<Eigen::Vector3d> back_path(const Candidate& c, SegmentId side, const Eigen::Vector3d& pos) const {
+    const Segment& seg = *store.segment(side);
+    const auto& overlap = overlap_of(c, side);
+    size_t goal = *overlap.begin();
+    double best = std::numeric_limits<double>::infinity();
+    for (size_t i : overlap) {
+      const double d = (seg.keyframes[i].position_A() - pos).norm();
+      if (d < best) {
+        best = d;
+        goal = i;
+      }
+    }
+    const size_t start = nearest_keyframe(seg, pos);
+    std::vector<Eigen::Vector3d> path;
+    for (size_t i : trajectory_path(seg, start, goal, cfg.trajectory_link_radius_m)) path.push_back(seg.keyframes[i].position_A());
+    if (path.empty()) path.push_back(seg.keyframes[goal].position_A());
+    return path;
+  }
+
+  double distance_to_overlap(const Candidate& c, SegmentId side, const Eigen::Vector3d& pos) const {
+    const Segment& seg = *store.segment(side);
+    double best = std::numeric_limits<double>::infinity();
+    for (size_t i : overlap_of(c, side)) best = std::min(best, (seg.keyframes[i].position_A() - pos).norm());
+    return best;
+  }
+
+  // GetLookAheadPath: the other agent's key poses transformed into the verifier's frame, visited greedily
+  // nearest first, until `distance` is covered. Overlap and already-passed key poses are skipped.
+  std::vector<Eigen::Vector3d> lookahead_path(const Candidate& c, const Eigen::Vector3d& pos, double distance) const {
+    const bool verifier_is_a = c.verifier_segment == c.a;
+    const SegmentId other = verifier_is_a ? c.b : c.a;
+    const Eigen::Isometry3d T_Av_Ao = verifier_is_a ? c.T_Aa_Ab : c.T_Aa_Ab.inverse();
+    const Segment& os = *store.segment(other);
+    const auto& overlap = verifier_is_a ? c.matched_b : c.matched_a;
+    std::vector<Eigen::Vector3d> candidates_v;
+    for (size_t j = 0; j < os.keyframes.size(); ++j) {
+      if (overlap.count(j) || c.visited_other.count(j)) continue;
+      candidates_v.push_back(T_Av_Ao * os.keyframes[j].position_A());
+    }
+    std::vector<bool> taken(candidates_v.size(), false);
+    std::vector<Eigen::Vector3d> path;
+    Eigen::Vector3d cur = pos;
+    double acc = 0;
+    while (acc < distance) {
+      size_t best = candidates_v.size();
+      double best_d = std::numeric_limits<double>::infinity();
+      for (size_t k = 0; k < candidates_v.size(); ++k) {
+        if (taken[k]) continue;
+        const double d = (candidates_v[k] - cur).norm();
+        if (d < best_d) {
+          best_d = d;
+          best = k;
+        }
+      }
+      if (best == candidates_v.size()) break;
+      taken[best] = true;
+      acc += best_d;
+      cur = candidates_v[best];
+      path.push_back(cur);
+    }
+    return path;
+  }
+
+  void mark_visited(Candidate& c, const Eigen::Vector3d& pos) {
+    const bool verifier_is_a = c.verifier_segment == c.a;
+    const SegmentId other = verifier_is_a ? c.b : c.a;
+    const Eigen::Isometry3d T_Av_Ao = verifier_is_a ? c.T_Aa_Ab : c.T_Aa_Ab.inverse();
+    const Segment& os = *store.segment(other);
+    for (size_t j = 0; j < os.keyframes.size(); ++j) {
+      if ((T_Av_Ao * os.keyframes[j].position_A() - pos).norm() <= cfg.overlap_reached_radius_m) c.visited_other.insert(j);
+    }
+  }
+
+  double eq2_distance(double w) const {
+    const double d = travel_estimate(w, cfg.merge_threshold, cfg.C_w);
+    return std::clamp(d, cfg.min_verify_distance_m, cfg.max_verify_distance_m);
+  }
+
+  void step(Candidate& c) {
+    // A connection inside one sub-map closes a cycle: merge only if it agrees.
+    if (graph.same_submap(c.a, c.b)) {
+      const auto implied = graph.relative(c.a, c.b);
+      if (implied && transforms_close(*implied, c.T_Aa_Ab, cfg.cycle_translation_tolerance_m, cfg.cycle_rotation_tolerance_rad)) {
+        finish_merge(c, /*refine=*/false);
+      } else {
+        reject(c, RejectReason::kInconsistentCycle);
+      }
+      return;
+    }
+    const double w = w_of(c);
+    switch (c.state) {
+      case CandidateState::kDetected: {
+        if (cfg.strategy == MergeStrategy::kSmmr) {
+          finish_merge(c, /*refine=*/false);
+          return;
+        }
+        if (cfg.strategy == MergeStrategy::kMuiTare && w >= cfg.merge_threshold) {
+          finish_merge(c, /*refine=*/true);
+          return;
+        }
+        start_verification(c);
+        return;
+      }
+      case CandidateState::kBackToOverlap: {
+        const auto pos = position_of(c.verifier);
+        const auto cur = store.current_segment(c.verifier);
+        if (!pos || !cur || !(*cur == c.verifier_segment)) return;
+        if (distance_to_overlap(c, c.verifier_segment, *pos) <= cfg.overlap_reached_radius_m) {
+          c.state = CandidateState::kActiveMerge;
+          c.t0 = now_s;
+          c.w0 = w;
+          c.L0 = c.L();
+          c.phase_start_s = now_s;
+          c.planned_distance_m = cfg.strategy == MergeStrategy::kTrust ? cfg.trust_repeat_distance_m : eq2_distance(w);
+          mark_visited(c, *pos);
+          c.path = lookahead_path(c, *pos, c.planned_distance_m);
+          c.gain = verification_gain(w, c.w0, now_s, c.t0, cfg.C_eps, cfg.gain_eps);
+          emit(MergeEvent::Kind::kActiveMergeStarted, c, c.verifier);
+          return;
+        }
+        if (now_s - c.phase_start_s > cfg.back_to_overlap_timeout_s) {
+          reject(c, RejectReason::kTimeout);
+          return;
+        }
+        c.path = back_path(c, c.verifier_segment, *pos);
+        return;
+      }
+      case CandidateState::kActiveMerge: {
+        const auto pos = position_of(c.verifier);
+        if (!pos) return;
+        mark_visited(c, *pos);
+        if (cfg.strategy == MergeStrategy::kTrust) {
+          const bool path_done = c.path.empty() || (c.path.back() - *pos).norm() <= cfg.overlap_reached_radius_m;
+          if (c.active_travelled_m >= cfg.trust_repeat_distance_m || path_done) {
+            if (c.L() > c.L0) {
+              finish_merge(c, /*refine=*/true);
+            } else {
+              reject(c, RejectReason::kNotConfirmed);
+            }
+            return;
+          }
+        } else {
+          if (w >= cfg.merge_threshold) {
+            finish_merge(c, /*refine=*/true);
+            return;
+          }
+          c.gain = verification_gain(w, c.w0, now_s, c.t0, cfg.C_eps, cfg.gain_eps);
+          if (c.gain < cfg.gain_threshold) {
+            reject(c, RejectReason::kLowGain);
+            return;
+          }
+        }
+        if (now_s - c.phase_start_s > cfg.active_merge_timeout_s) {
+          reject(c, RejectReason::kTimeout);
+          return;
+        }
+        // Keep the look-ahead path fresh: drop passed waypoints, re-plan from here when it runs out.
+        while (!c.path.empty() && (c.path.front() - *pos).norm() <= cfg.overlap_reached_radius_m) c.path.erase(c.path.begin());
+        if (c.path.empty()) {
+          const double remaining = cfg.strategy == MergeStrategy::kTrust
+                                       ? std::max(0.0, cfg.trust_repeat_distance_m - c.active_travelled_m)
+                                       : eq2_distance(w);
+          c.planned_distance_m = remaining;
+          c.path = lookahead_path(c, *pos, remaining);
+        }
+        return;
+      }
+      case CandidateState::kMerged:
+      case CandidateState::kRejected: return;
+    }
+  }
+
+  void start_verification(Candidate& c) {
+    // Alg. 1: choose the agent whose distance to the overlap is shorter (along its own trajectory).
+    AgentId best_agent = 0;
+    SegmentId best_side;
+    double best_d = std::numeric_limits<double>::infinity();
+    for (const SegmentId side : {c.a, c.b}) {
+      const auto cur = store.current_segment(side.agent);
+      const auto pos = position_of(side.agent);
+      if (!cur || !(*cur == side) || !pos || busy(side.agent)) continue;
+      const auto path = back_path(c, side, *pos);
+      const double d = path_length(*pos, path);
+      if (d < best_d) {
+        best_d = d;
+        best_agent = side.agent;
+        best_side = side;
+      }
+    }
+    if (best_agent == 0) return;  // nobody free: stay detected, try again next update
+    c.verifier = best_agent;
+    c.verifier_segment = best_side;
+    c.state = CandidateState::kBackToOverlap;
+    c.phase_start_s = now_s;
+    c.verify_start_s = now_s;
+    c.path = back_path(c, best_side, *position_of(best_agent));
+    c.planned_distance_m = best_d;
+    emit(MergeEvent::Kind::kVerificationStarted, c, best_agent);
+  }
+
+  void release(Candidate& c) {
+    if (c.verifier == 0) return;
+    const AgentId agent = c.verifier;
+    c.verifier = 0;
+    c.path.clear();
+    emit(MergeEvent::Kind::kAgentReleased, c, agent);
+  }
+
+  void back_to_detected(Candidate& c) {
+    release(c);
+    c.state = CandidateState::kDetected;
+  }
+
+  void finish_merge(Candidate& c, bool refine) {
+    if (refine) {
+      Candidate trial = c;
+      if (refine_transform(trial)) c.T_Aa_Ab = trial.T_Aa_Ab;
+    }
+    const bool redundant = graph.same_submap(c.a, c.b);
+    graph.add_edge(GraphEdge{c.a, c.b, c.T_Aa_Ab});
+    merged_pairs.insert({std::min(c.a, c.b), std::max(c.a, c.b)});
+    c.state = CandidateState::kMerged;
+    ++stats.merges;
+    emit(MergeEvent::Kind::kMerged, c, c.verifier);
+    release(c);
+    if (!redundant) rebuild_submaps();
+  }
+
+  void reject(Candidate& c, RejectReason reason) {
+    c.state = CandidateState::kRejected;
+    c.reason = reason;
+    rejected.push_back(RejectedConnection{c.a, c.b, c.T_Aa_Ab});
+    ++stats.rejections;
+    emit(MergeEvent::Kind::kRejected, c, c.verifier);
+    release(c);
+  }
+
+  void rebuild_submaps() {
+    submaps.clear();
+    for (const auto& g : graph.submaps()) {
+      SubMap m;
+      m.anchor = g.anchor;
+      m.id = (static_cast<uint32_t>(g.anchor.agent) << 24) | (g.anchor.session & 0xffffffu);
+      for (const auto& [seg, T] : g.T_M_A) m.members.push_back(SubMapMember{seg, T});
+      submaps.push_back(std::move(m));
+    }
+  }
+
+  void rebuild_requests() {
+    requests.clear();
+    for (const auto& c : candidates) {
+      if (!c.live() || c.verifier == 0) continue;
+      if (c.state != CandidateState::kBackToOverlap && c.state != CandidateState::kActiveMerge) continue;
+      VerificationRequest r;
+      r.candidate = c.id;
+      r.agent = c.verifier;
+      r.session = c.verifier_segment.session;
+      r.phase = c.state == CandidateState::kBackToOverlap ? VerificationPhase::kBackToOverlap : VerificationPhase::kActiveMerge;
+      r.waypoints_A = c.path;
+      r.planned_distance_m = c.planned_distance_m;
+      requests.push_back(std::move(r));
+    }
+  }
+};
+
+MergeEngine::MergeEngine(MergeConfig config) : impl_(std::make_unique<Impl>(std::move(config))) {}
+MergeEngine::~MergeEngine() = default;
+
+KeyframeVerdict MergeEngine::add_keyframe(const Keyframe& kf) { return impl_->add_keyframe(kf); }
+void MergeEngine::update(double now_s, const std::vector<AgentPose>& poses) { impl_->update(now_s, poses); }
+const std::vector<SubMap>& MergeEngine::submaps() const { return impl_->submaps; }
+
+std::optional<std::pair<const SubMap*, Eigen::Isometry3d>> MergeEngine::submap_of(AgentId agent) const {
+  const auto seg = impl_->store.current_segment(agent);
+  if (!seg) return std::nullopt;
+  for (const auto& m : impl_->submaps) {
+    for (const auto& member : m.members) {
+      if (member.segment == *seg) return std::make_pair(&m, member.T_M_A);
+    }
+  }
+  return std::nullopt;
+}
+
+const std::vector<VerificationRequest>& MergeEngine::verification_requests() const { return impl_->requests; }
+
+std::vector<MergeEvent> MergeEngine::take_events() {
+  std::vector<MergeEvent> out;
+  out.swap(impl_->events);
+  return out;
+}
+
+std::vector<CandidateView> MergeEngine::candidates() const {
+  std::vector<CandidateView> out;
+  for (const auto& c : impl_->candidates) {
+    CandidateView v;
+    v.id = c.id;
+    v.a = c.a;
+    v.b = c.b;
+    v.state = c.state;
+    v.reason = c.reason;
+    v.overlap_length = c.L();
+    v.descriptor_sq_sum = c.sq_sum;
+    v.w = impl_->w_of(c);
+    v.gain = c.gain;
+    v.T_Aa_Ab = c.T_Aa_Ab;
+    v.verifying_agent = c.verifier;
+    v.verify_distance_m = c.travelled_m;
+    v.verify_time_s = c.verify_time_s;
+    out.push_back(v);
+  }
+  return out;
+}
+
+const MergeStats& MergeEngine::stats() const { return impl_->stats; }
+const MergeConfig& MergeEngine::config() const { return impl_->cfg; }
+
+}  // namespace muitare::server::merge

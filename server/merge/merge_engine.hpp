@@ -1,0 +1,164 @@
+// The merge engine: keyframes of all agents in, sub-maps, merge events and verification requests out.
+// Implements MUI-TARE's adaptive sub-map merging (paper Alg. 1-2) and the baselines smmr and trust.
+//
+// Use from the server main loop (link -> mapping -> merging -> exploration):
+//   MergeEngine engine(config);
+//   engine.add_keyframe(kf);                  // every reassembled keyframe, any agent, any order of agents
+//   engine.update(now_s, poses);              // once per planning cycle, current pose of every agent in A_i
+//   engine.submaps();                         // who is merged with whom, T_Mm_Ai for each member
+//   engine.verification_requests();           // agents the planner must NOT explore with: follow these
+//                                             // waypoints (in the agent's own frame A_k) instead
+//   engine.take_events();                     // merged / verification started / finished / rejected / released
+// No I/O, no threads, no clock inside: time comes in through update(now_s).
+#pragma once
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+#include <cstdint>
+#include <memory>
+#include <optional>
+#include <vector>
+
+#include "server/mapping/keyframe.hpp"
+#include "server/mapping/keyframe_store.hpp"
+#include "server/mapping/segment_id.hpp"
+#include "server/merge/merge_config.hpp"
+
+namespace muitare::server::merge {
+
+// Current pose of an agent in its own odometry frame A_i (its latest session).
+struct AgentPose {
+  AgentId agent = 0;
+  Eigen::Isometry3d T_A_B = Eigen::Isometry3d::Identity();  // body in A_i
+};
+
+// Why add_keyframe() refused a keyframe (each counted in MergeStats); defined with the keyframe store.
+using KeyframeVerdict = server::KeyframeVerdict;
+
+struct SubMapMember {
+  SegmentId segment;
+  Eigen::Isometry3d T_M_A = Eigen::Isometry3d::Identity();  // the member's frame A_i into the sub-map frame M
+};
+
+// A group of segments whose relative transforms are known. M is the frame of the anchor (lowest
+// (agent, session) in the group; the anchor's T_M_A is the identity).
+struct SubMap {
+  uint32_t id = 0;  // stable for the lifetime of the anchor
+  SegmentId anchor;
+  std::vector<SubMapMember> members;  // includes the anchor
+};
+
+// Phase of a verifying agent (Alg. 2's AgentStatus).
+enum class VerificationPhase : uint8_t {
+  kBackToOverlap,  // follow own trajectory back to the overlap (A* on the own trajectory graph)
+  kActiveMerge,    // follow the other agent's key poses, transformed by T, for the eq. 2 distance
+};
+
+// "Agent k must follow these waypoints in its own frame A_k." While an agent has a request it belongs to
+// the merge engine; when the request disappears (event kAgentReleased) the planner takes it back.
+struct VerificationRequest {
+  uint64_t candidate = 0;
+  AgentId agent = 0;
+  uint32_t session = 0;
+  VerificationPhase phase = VerificationPhase::kBackToOverlap;
+  std::vector<Eigen::Vector3d> waypoints_A;  // in the agent's own frame A_k, in order
+  double planned_distance_m = 0;              // eq. 2 estimate (kActiveMerge), path length otherwise
+};
+
+enum class CandidateState : uint8_t {
+  kDetected,       // sequence matched, valid, ICP done; waiting for a free agent to verify
+  kBackToOverlap,  // verifying agent returning to the overlap
+  kActiveMerge,    // verifying agent repeating the other's trajectory; gain eq. 3 tracked
+  kMerged,         // terminal: edge in the graph, segments in one sub-map
+  kRejected,       // terminal: connection removed from G
+};
+const char* to_string(CandidateState s);
+
+enum class RejectReason : uint8_t {
+  kNone,
+  kIcpFailed,          // ICP did not converge or too few inliers
+  kLowGain,            // eq. 3 gain below threshold during active merge
+  kInconsistentCycle,  // closes a cycle that disagrees with the sub-map's transforms
+  kTimeout,            // the verifying agent could not reach / finish
+  kNotConfirmed,       // trust: repetition found no consistent match
+  kSegmentEnded,       // a member rebooted (its session ended) before the merge
+};
+const char* to_string(RejectReason r);
+
+struct MergeEvent {
+  enum class Kind : uint8_t {
+    kCandidateDetected,
+    kVerificationStarted,  // agent sent back to the overlap
+    kActiveMergeStarted,   // agent reached the overlap; t0 of eq. 3
+    kMerged,
+    kRejected,
+    kAgentReleased,        // agent handed back to exploration
+  };
+  Kind kind = Kind::kCandidateDetected;
+  double time_s = 0;
+  uint64_t candidate = 0;
+  SegmentId a, b;                                             // the two segments of the connection
+  Eigen::Isometry3d T_Aa_Ab = Eigen::Isometry3d::Identity();  // current estimate, b's frame into a's
+  double w = 0;                                               // inner connection at the event (eq. 1)
+  AgentId agent = 0;                                          // verifying / released agent (0 if none)
+  RejectReason reason = RejectReason::kNone;
+};
+const char* to_string(MergeEvent::Kind k);
+
+// Read-only view of a candidate connection, for reports and tests.
+struct CandidateView {
+  uint64_t id = 0;
+  SegmentId a, b;
+  CandidateState state = CandidateState::kDetected;
+  RejectReason reason = RejectReason::kNone;
+  int overlap_length = 0;        // L_ij
+  double descriptor_sq_sum = 0;  // ||F_i - F_j||^2 over the overlap
+  double w = 0;                  // eq. 1
+  double gain = 0;               // eq. 3 (active merge only)
+  Eigen::Isometry3d T_Aa_Ab = Eigen::Isometry3d::Identity();
+  AgentId verifying_agent = 0;
+  double verify_distance_m = 0;  // distance travelled in kBackToOverlap + kActiveMerge
+  double verify_time_s = 0;
+};
+
+struct MergeStats {
+  uint64_t keyframes_accepted = 0;
+  uint64_t rejected_empty = 0, rejected_nonfinite = 0, rejected_duplicate = 0, rejected_out_of_order = 0,
+           rejected_bad_agent = 0;
+  uint64_t nonfinite_points_dropped = 0;
+  uint64_t place_matches = 0;  // keyframe pairs below match_distance
+  uint64_t sequences_invalid = 0;
+  uint64_t candidates = 0, merges = 0, rejections = 0;
+};
+
+class MergeEngine {
+ public:
+  explicit MergeEngine(MergeConfig config = {});
+  ~MergeEngine();
+  MergeEngine(const MergeEngine&) = delete;
+  MergeEngine& operator=(const MergeEngine&) = delete;
+
+  // Stores the keyframe, computes its descriptor, matches it against the other segments (new sequences,
+  // extension of live candidates). A keyframe with a session newer than the agent's current one starts a
+  // new segment. Refused keyframes are counted, never thrown.
+  KeyframeVerdict add_keyframe(const Keyframe& kf);
+
+  // Advances every candidate's state machine (Alg. 1-2) to time now_s. poses: current body pose of each
+  // agent in its latest session's frame; agents missing from poses cannot be chosen to verify.
+  void update(double now_s, const std::vector<AgentPose>& poses);
+
+  const std::vector<SubMap>& submaps() const;  // every segment appears in exactly one sub-map
+  // The sub-map holding the agent's current segment, and that segment's T_M_A; nullopt if unknown agent.
+  std::optional<std::pair<const SubMap*, Eigen::Isometry3d>> submap_of(AgentId agent) const;
+  const std::vector<VerificationRequest>& verification_requests() const;
+  std::vector<MergeEvent> take_events();  // returns and clears the events since the last call
+  std::vector<CandidateView> candidates() const;
+  const MergeStats& stats() const;
+  const MergeConfig& config() const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace muitare::server::merge
