@@ -21,8 +21,9 @@ inline constexpr size_t kMaxKeyframePoints = 1024;
 // factor stays <= 0.5 and probes stay short (2 B per slot).
 inline constexpr size_t kVoxelIndexSlots = 2048;
 
-// The grid doubles its leaf size at most this many times per scan (leaf x 2^6 = 64 x the base leaf).
-inline constexpr uint8_t kMaxCoarsenLevels = 6;
+// The grid doubles its leaf size at most this many times per scan (leaf x 2^10 = 1024 x the base leaf,
+// e.g. 0.2 m -> 205 m: any scan within the range crop fits the budget before points are dropped).
+inline constexpr uint8_t kMaxCoarsenLevels = 10;
 
 // Keyframes waiting for bandwidth. When a new one is made and the queue is full, the oldest unsent one
 // is dropped and counted (stale data is worth less than fresh: bounded queue, never unbounded).

@@ -77,6 +77,7 @@ Status PathFollower::offer(const PathCommand& p) {
   seq_ = p.seq;
   has_seq_ = true;
   seg_ = 0;
+  stop_at_ = next_stop(0);
   active_ = true;
   completed_ = false;
   return Status::kOk;
@@ -86,6 +87,12 @@ void PathFollower::stop() {
   active_ = false;
   n_ = 0;
   v_ = 0.0f;
+}
+
+uint16_t PathFollower::next_stop(uint16_t from) const {
+  for (uint16_t j = static_cast<uint16_t>(from + 1); j + 1 < n_; ++j)
+    if (turn_[j] >= cfg_.turn_in_place_rad) return j;
+  return static_cast<uint16_t>(n_ - 1);
 }
 
 float PathFollower::corner_speed(float turn) const {
@@ -105,14 +112,14 @@ VelocityCommand PathFollower::step(const Pose2f& pose, float dt) {
 
   // 1. Project the pose on the path, searching a few segments ahead of the current one.
   float s_proj = 0.0f, best_d2 = 0.0f;
-  const Waypoint& last = wp_[n_ - 1];
   if (n_ == 1) {
-    const float dx = pose.x - last.x, dy = pose.y - last.y;
+    const float dx = pose.x - wp_[0].x, dy = pose.y - wp_[0].y;
     best_d2 = dx * dx + dy * dy;
   } else {
     uint16_t best = seg_;
     bool have = false;
-    const uint16_t end = static_cast<uint16_t>(seg_ + kProjectionWindow < n_ - 1 ? seg_ + kProjectionWindow : n_ - 1);
+    // Never project past the next stop: a path folding back on itself must not be skipped.
+    const uint16_t end = static_cast<uint16_t>(seg_ + kProjectionWindow < stop_at_ ? seg_ + kProjectionWindow : stop_at_);
     for (uint16_t i = seg_; i < end; ++i) {
       const Waypoint& a = wp_[i];
       const Waypoint& b = wp_[i + 1];
@@ -131,23 +138,28 @@ VelocityCommand PathFollower::step(const Pose2f& pose, float dt) {
     seg_ = best;
   }
   cross_track_ = fmath::sqrt(best_d2);
-  const float remaining = s_[n_ - 1] - s_proj;
 
-  // 2. Done when at the last waypoint.
-  const float gx = last.x - pose.x, gy = last.y - pose.y;
-  const float goal_d = fmath::sqrt(gx * gx + gy * gy);
-  if ((n_ == 1 || seg_ == n_ - 2) && goal_d <= cfg_.goal_tolerance_m) {
-    active_ = false;
-    completed_ = true;
-    v_ = 0.0f;
-    return {};
+  // 2. At the stop waypoint: the end completes the path; a sharp vertex is passed (turn on the spot).
+  const Waypoint& stop = wp_[stop_at_];
+  const float gx = stop.x - pose.x, gy = stop.y - pose.y;
+  if ((n_ == 1 || seg_ + 1 == stop_at_) && gx * gx + gy * gy <= cfg_.goal_tolerance_m * cfg_.goal_tolerance_m) {
+    if (stop_at_ == n_ - 1) {
+      active_ = false;
+      completed_ = true;
+      v_ = 0.0f;
+      return {};
+    }
+    seg_ = stop_at_;
+    s_proj = s_[stop_at_];
+    stop_at_ = next_stop(stop_at_);
   }
+  const float remaining = s_[stop_at_] - s_proj;
 
   // 3. Lookahead point at arc length s_proj + L.
   const float L = fmath::clamp(v_ * cfg_.lookahead_time_s, cfg_.lookahead_min_m, cfg_.lookahead_max_m);
-  float tx = last.x, ty = last.y;
+  float tx = wp_[stop_at_].x, ty = wp_[stop_at_].y;
   const float s_t = s_proj + L;
-  for (uint16_t i = seg_; i + 1 < n_; ++i) {
+  for (uint16_t i = seg_; i < stop_at_; ++i) {
     if (s_[i + 1] >= s_t) {
       const float u = (s_t - s_[i]) / (s_[i + 1] - s_[i]);
       tx = wp_[i].x + u * (wp_[i + 1].x - wp_[i].x);
@@ -180,10 +192,15 @@ VelocityCommand PathFollower::step(const Pose2f& pose, float dt) {
   if (seg_limit > 0.0f) v_des = fmath::min(v_des, seg_limit);
   if (ak > 1e-6f)
     v_des = fmath::min(v_des, fmath::min(fmath::sqrt(cfg_.max_lateral_accel_mps2 / ak), cfg_.max_yaw_rate_rps / ak));
-  v_des = fmath::min(v_des, fmath::max(kCreepMps, fmath::sqrt(2.0f * cfg_.max_decel_mps2 * remaining)));
+  // Brake so as to arrive at the stop at creep speed within the goal tolerance.
+  // One step of travel is subtracted: the speed chosen now is held for dt, so the profile is met at the
+  // next step too (without it a 3 m/s approach arrives at ~0.5 m/s instead of creep).
+  const float step_m = v_ * dt;
+  const float to_stop = fmath::max(0.0f, remaining - cfg_.goal_tolerance_m - step_m);
+  v_des = fmath::min(v_des, fmath::sqrt(kCreepMps * kCreepMps + 2.0f * cfg_.max_decel_mps2 * to_stop));
   const float brake_window = path_speed_ * path_speed_ / (2.0f * cfg_.max_decel_mps2) + L;
-  for (uint16_t j = static_cast<uint16_t>(seg_ + 1); j + 1 < n_; ++j) {
-    const float dist = s_[j] - s_proj;
+  for (uint16_t j = static_cast<uint16_t>(seg_ + 1); j < stop_at_; ++j) {
+    const float dist = fmath::max(0.0f, s_[j] - s_proj - step_m);
     if (dist > brake_window) break;
     const float vc = corner_speed(turn_[j]);
     v_des = fmath::min(v_des, fmath::max(kCreepMps, fmath::sqrt(vc * vc + 2.0f * cfg_.max_decel_mps2 * dist)));

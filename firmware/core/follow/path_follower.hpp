@@ -7,7 +7,9 @@
 // w_max / |k|, a braking profile to the goal sqrt(2 a_dec d) and to every sharp vertex ahead within
 // braking distance (corner speed from the turn angle), then slewed by the accel / decel limits.
 // Heading errors above turn_in_place_rad turn on the spot first. Reaching the last waypoint within
-// goal_tolerance_m stops and completes the path.
+// goal_tolerance_m stops and completes the path. Vertices sharper than turn_in_place_rad are stops:
+// the lookahead point waits at the vertex, the robot brakes to it, then turns on the spot (no corner
+// cutting on hairpins).
 //
 // Paths are validated whole before they replace the current one (atomic replace): sequence newer than
 // the last accepted one, 1..kMaxPathWaypoints waypoints, finite, within max_waypoint_coord_m, gaps
@@ -48,6 +50,7 @@ class PathFollower {
 
  private:
   float corner_speed(float turn_rad) const;
+  uint16_t next_stop(uint16_t from) const;
 
   FollowerConfig cfg_{};
   float v_max_ = 1.0f;
@@ -62,7 +65,9 @@ class PathFollower {
   bool active_ = false;
   bool completed_ = false;
   // Tracking state.
-  uint16_t seg_ = 0;  // segment [seg_, seg_ + 1] the projection is on
+  uint16_t seg_ = 0;      // segment [seg_, seg_ + 1] the projection is on
+  uint16_t stop_at_ = 0;  // next waypoint to stop at: the next vertex sharper than turn_in_place_rad,
+                          // or the last one; the lookahead never passes it and the speed brakes to it
   float v_ = 0;       // last commanded forward speed
   float cross_track_ = 0;
 };

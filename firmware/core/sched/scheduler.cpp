@@ -14,9 +14,10 @@ uint32_t TaskStats::bucket_of(uint32_t t) {
 uint32_t TaskStats::bucket_upper(uint32_t b) {
   if (b < 4) return b;
   const uint32_t msb = b / 4 + 1, sub = b % 4;
-  if (msb >= 31) return 0xFFFFFFFFu;
+  if (msb > 31) return 0xFFFFFFFFu;
   // Largest t with this leading bit and sub-bits.
-  return ((4u + sub + 1u) << (msb - 2)) - 1u;
+  const uint64_t up = (static_cast<uint64_t>(4u + sub + 1u) << (msb - 2)) - 1u;
+  return up > 0xFFFFFFFFu ? 0xFFFFFFFFu : static_cast<uint32_t>(up);
 }
 
 void TaskStats::record(uint32_t ticks, uint32_t budget) {
@@ -29,11 +30,15 @@ void TaskStats::record(uint32_t ticks, uint32_t budget) {
 
 uint32_t TaskStats::percentile_ticks(float q) const {
   if (count == 0) return 0;
-  const uint32_t rank = static_cast<uint32_t>(q * static_cast<float>(count));
+  // The ceil(q * count)-th smallest run (1-based), read at its bucket's upper edge.
+  const float want = q * static_cast<float>(count);
+  uint32_t rank = static_cast<uint32_t>(want);
+  if (static_cast<float>(rank) < want) ++rank;
+  if (rank == 0) rank = 1;
   uint32_t seen = 0;
   for (uint32_t b = 0; b < config::kTimingBuckets; ++b) {
     seen += histogram[b];
-    if (seen > rank || seen == count) {
+    if (seen >= rank) {
       const uint32_t up = bucket_upper(b);
       return up < max_ticks ? up : max_ticks;
     }

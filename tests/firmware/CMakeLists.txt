@@ -1,0 +1,10 @@
+# Tests of firmware/ (mirrors firmware/core). The MCU golden-vector test runs firmware/mcu/run.
+muitare_test(test_fw_core
+  SOURCES
+    core/voxel_downsampler_test.cpp
+    core/path_follower_test.cpp
+    core/scheduler_test.cpp
+    core/keyframe_test.cpp
+    core/fw_math_test.cpp
+  LIBS muitare_firmware)
+muitare_embedded(test_fw_core)
