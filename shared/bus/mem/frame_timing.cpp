@@ -9,6 +9,9 @@ struct BitSequence {
   uint8_t bits[1 + 36 + 5 + 64 * 8 + 15] = {};
   uint32_t count = 0;
   uint32_t data_phase_start = 0;  // index of the first data-phase bit (FD: ESI); == count if none
+  // Classic CAN stuffs after the last CRC bit too; in CAN FD the fixed stuff bit in front of the
+  // stuff count takes the place of a dynamic one after the last data bit.
+  bool stuff_after_last = true;
 
   void push(uint32_t value, uint32_t width) {
     for (uint32_t i = width; i-- > 0;) bits[count++] = static_cast<uint8_t>((value >> i) & 1u);
@@ -54,6 +57,8 @@ BitSequence build_sequence(const can::Frame& f) {
   if (!fd) {
     s.push(can_crc15(s.bits, s.count), 15);
     s.data_phase_start = s.count;
+  } else {
+    s.stuff_after_last = false;
   }
   return s;
 }
@@ -74,6 +79,7 @@ uint32_t exact_stuff_bits(const BitSequence& s, uint32_t* data_phase) {
       run = 1;
     }
     if (run == 5) {
+      if (i + 1 == s.count && !s.stuff_after_last) break;
       ++stuffed;
       // A stuff bit after the BRS bit is already sent at the data rate.
       if (i + 1 >= s.data_phase_start) ++in_data;
@@ -91,7 +97,8 @@ uint32_t worst_stuff_bits(const BitSequence& s, uint32_t* data_phase) {
     return 0;
   }
   // Worst case: a stuff bit after unstuffed bit 4, 8, 12, ...
-  const uint32_t total = (s.count - 1) / 4;
+  const uint32_t last = s.stuff_after_last ? s.count - 1 : (s.count >= 2 ? s.count - 2 : 0);
+  const uint32_t total = last / 4;
   const uint32_t nominal = s.data_phase_start >= 2 ? (s.data_phase_start - 2) / 4 : 0;
   *data_phase = total > nominal ? total - nominal : 0;
   return total;

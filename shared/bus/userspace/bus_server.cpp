@@ -233,7 +233,10 @@ void BusServer::remove_dead_clients() {
 
 std::vector<BusClientStats> BusServer::client_stats() const {
   std::vector<BusClientStats> all = departed_;
-  for (const auto& c : clients_) all.push_back(c->stats);
+  for (const auto& c : clients_) {
+    all.push_back(c->stats);
+    all.back().queued = c->queue.size();
+  }
   return all;
 }
 

@@ -30,6 +30,7 @@ struct BusClientStats {
   uint64_t frames_in = 0;         // frames this client sent to the bus
   uint64_t frames_out = 0;        // frames handed to this client
   uint64_t discarded = 0;         // frames for this client thrown away because it did not read
+  uint64_t queued = 0;            // frames waiting in the bus for this client now
   uint64_t malformed = 0;         // packets from this client that were not a valid frame
 };
 

@@ -1,0 +1,7 @@
+# Tests of the CAN tools (tools/canbus, tools/candump, tools/cansend, tools/vcan-vm).
+
+# tests/shared/CMakeLists.txt lists only core/ so far; until it adds its subfolders, the bus tests are
+# added from here (the guard keeps this harmless once it does).
+if(NOT TARGET test_shared_bus AND EXISTS ${CMAKE_SOURCE_DIR}/tests/shared/bus/CMakeLists.txt)
+  add_subdirectory(${CMAKE_SOURCE_DIR}/tests/shared/bus ${CMAKE_BINARY_DIR}/tests/shared/bus)
+endif()
