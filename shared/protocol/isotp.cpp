@@ -17,11 +17,10 @@ can::Frame make_isotp_frame(const Config& cfg, uint32_t id, const uint8_t* paylo
   uint8_t data[kMaxCanDl];
   std::memcpy(data, payload, n);
   const bool fd = cfg.tx_dl > 8;
-  size_t len = n;
-  if (fd)
-    len = can::fd_round_up(n);  // FD frames always come in valid DLC sizes
-  else if (cfg.pad)
-    len = 8;
+  // FD frames always come in valid DLC sizes; padding (as Linux CAN_ISOTP_TX_PADDING) fills short
+  // frames up to 8 bytes, classic or FD.
+  size_t len = fd ? can::fd_round_up(n) : n;
+  if (cfg.pad && len < 8) len = 8;
   if (len > n) std::memset(data + n, cfg.pad_byte, len - n);
   can::Frame f = can::make_frame(id, data, static_cast<uint8_t>(len), fd);
   if (fd && !cfg.brs) f.flags = CANFD_FDF;
