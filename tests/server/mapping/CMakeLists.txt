@@ -1,0 +1,1 @@
+muitare_test(mapping_test SOURCES keyframe_store_test.cpp LIBS muitare_mapping)

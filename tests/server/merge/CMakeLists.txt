@@ -1,0 +1,3 @@
+muitare_test(merge_unit_test
+  SOURCES inner_connection_test.cpp scan_context_test.cpp sequence_matching_test.cpp submap_graph_test.cpp
+  LIBS muitare_merge)

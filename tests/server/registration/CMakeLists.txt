@@ -1,0 +1,1 @@
+muitare_test(registration_test SOURCES icp_test.cpp cloud_file_test.cpp LIBS muitare_registration muitare_cloud_file)
