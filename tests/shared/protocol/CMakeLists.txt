@@ -3,3 +3,11 @@ muitare_test(test_shared_protocol
   SOURCES crc32_test.cpp messages_test.cpp keyframe_codec_test.cpp path_codec_test.cpp isotp_test.cpp
   LIBS muitare_protocol ZLIB::ZLIB)
 target_include_directories(test_shared_protocol PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+
+# The DBC file against a real DBC reader (canmatrix under Debian's python3; skipped when absent).
+add_executable(protocol_dbc_vectors dbc_vectors.cpp)
+target_link_libraries(protocol_dbc_vectors PRIVATE muitare_protocol)
+add_test(NAME protocol.dbc_canmatrix
+  COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/check_dbc.py ${CMAKE_SOURCE_DIR}/shared/protocol/muitare.dbc
+          $<TARGET_FILE:protocol_dbc_vectors>)
+set_tests_properties(protocol.dbc_canmatrix PROPERTIES LABELS "shared/protocol" SKIP_RETURN_CODE 77 TIMEOUT 120)
