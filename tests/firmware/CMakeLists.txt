@@ -8,3 +8,8 @@ muitare_test(test_fw_core
     core/fw_math_test.cpp
   LIBS muitare_firmware)
 muitare_embedded(test_fw_core)
+
+# The whole agent against a fake server; its own binary because it interposes malloc.
+muitare_test(test_fw_agent
+  SOURCES core/agent_test.cpp support/malloc_counter.cpp
+  LIBS muitare_firmware muitare_protocol)
