@@ -24,9 +24,9 @@ SearchOutcome iterated_search(const SearchContext& ctx, const std::vector<int>& 
   for (int u : ctx.customers) {
     if (current.route_of(u) < 0) missing.push_back(u);
   }
-  std::vector<char> changed(depots.size(), 0);
-  perturb.recreate(current, missing, rng, changed);
-  perturb.fill_empty_routes(current, changed);
+  std::vector<int> touched;
+  perturb.recreate(current, missing, rng, touched);
+  perturb.fill_empty_routes(current, touched);
   ls.run(current, rng, deadline);
 
   SearchOutcome out;
@@ -54,8 +54,8 @@ SearchOutcome iterated_search(const SearchContext& ctx, const std::vector<int>& 
       progress = std::clamp(progress, 0.0, 1.0);
       const double temperature = t0 * std::pow(cooling, progress);
       RouteSet candidate = current;
-      const std::vector<char> touched = perturb.apply(candidate, rng);
-      ls.run(candidate, rng, deadline, touched);
+      const std::vector<int> touched_now = perturb.apply(candidate, rng);
+      ls.run(candidate, rng, deadline, &touched_now);
       ++out.iterations;
       const double cand_score = score(candidate);
       const double u = std::uniform_real_distribution<double>(1e-12, 1.0)(rng);

@@ -17,6 +17,23 @@ bool improves(double old_a, double old_b, double new_a, double new_b) {
 
 }  // namespace
 
+void LocalSearch::activate(int node) {
+  if (node < 0 || node >= static_cast<int>(queued_.size()) || queued_[node]) return;
+  queued_[node] = 1;
+  queue_.push_back(node);
+}
+
+// The ends of the re-joined segments are exactly the nodes whose predecessor or successor changes.
+void LocalSearch::activate_ends(const RouteSet& rs, const Segment* s, int n) {
+  for (int i = 0; i < n; ++i) {
+    if (s[i].a > s[i].b) continue;
+    const int first = rs.segment_first(s[i]);
+    const int last = rs.segment_last(s[i]);
+    if (rs.route_of(first) >= 0) activate(first);
+    if (rs.route_of(last) >= 0) activate(last);
+  }
+}
+
 bool LocalSearch::apply_if_better(RouteSet& rs, int ra, const Segment* sa, int na, int rb, const Segment* sb,
                                   int nb) {
   const double la = rs.compose_length(ra, sa, na);
@@ -25,17 +42,18 @@ bool LocalSearch::apply_if_better(RouteSet& rs, int ra, const Segment* sa, int n
   auto qa = rs.compose_sequence(sa, na);
   auto qb = rs.compose_sequence(sb, nb);
   if (ctx_.nonempty_routes && (qa.size() < 2 || qb.size() < 2)) return false;
+  activate_ends(rs, sa, na);
+  activate_ends(rs, sb, nb);
   rs.set_sequence(ra, std::move(qa));
   rs.set_sequence(rb, std::move(qb));
-  modified_at_[ra] = modified_at_[rb] = ++step_;
   return true;
 }
 
 bool LocalSearch::apply_if_better(RouteSet& rs, int r, const Segment* s, int n) {
   const double l = rs.compose_length(r, s, n);
   if (!(l < rs.length(r) - 1e-9 * (1.0 + rs.length(r)))) return false;
+  activate_ends(rs, s, n);
   rs.set_sequence(r, rs.compose_sequence(s, n));
-  modified_at_[r] = ++step_;
   return true;
 }
 
@@ -109,13 +127,11 @@ bool LocalSearch::try_tail_exchange(RouteSet& rs, int ru, int i, int rv, int j) 
 bool LocalSearch::try_node(RouteSet& rs, int u) {
   const auto& near = ctx_.near[u];
   const int limit = std::min<int>(ctx_.granularity, static_cast<int>(near.size()));
-  const long last_test = tested_at_[u];
   for (int k = 0; k < limit; ++k) {
     const int v = near[k];
     const int ru = rs.route_of(u);
     const int rv = rs.route_of(v);
     if (ru < 0 || rv < 0) continue;
-    if (modified_at_[ru] <= last_test && modified_at_[rv] <= last_test) continue;
     const int i = rs.position_of(u);
     const int j = rs.position_of(v);
     // Relocate strings that start or end at u to just after v or just before v.
@@ -143,7 +159,6 @@ bool LocalSearch::try_node(RouteSet& rs, int u) {
   // Moves next to the depots: u at the start or end of every route, tails handed over whole.
   for (int r = 0; r < rs.num_routes(); ++r) {
     const int ru = rs.route_of(u);
-    if (modified_at_[ru] <= last_test && modified_at_[r] <= last_test) continue;
     const int i = rs.position_of(u);
     for (int l = 1; l <= kMaxString; ++l) {
       if (try_relocate(rs, ru, i, i + l - 1, r, 0)) return true;
@@ -157,28 +172,27 @@ bool LocalSearch::try_node(RouteSet& rs, int u) {
   return false;
 }
 
-int LocalSearch::run(RouteSet& rs, Rng& rng, const Deadline& deadline, const std::vector<char>& changed) {
-  // Only pairs that touch a changed route are worth testing at first (all routes when none is named).
-  tested_at_.assign(ctx_.cost.n, 0);
-  modified_at_.assign(rs.num_routes(), 0);
-  for (int r = 0; r < rs.num_routes(); ++r) {
-    if (changed.empty() || changed[r]) modified_at_[r] = 1;
+int LocalSearch::run(RouteSet& rs, Rng& rng, const Deadline& deadline, const std::vector<int>* start) {
+  queued_.assign(ctx_.cost.n, 0);
+  queue_.clear();
+  head_ = 0;
+  std::vector<int> first = start ? *start : ctx_.customers;
+  std::shuffle(first.begin(), first.end(), rng);
+  for (int u : first) {
+    if (rs.route_of(u) >= 0) activate(u);
   }
-  step_ = 1;
-  std::vector<int> order = ctx_.customers;
   int moves = 0;
-  bool improved = true;
-  while (improved) {
-    improved = false;
-    std::shuffle(order.begin(), order.end(), rng);
-    for (size_t idx = 0; idx < order.size(); ++idx) {
-      if ((idx & 31) == 0 && deadline.passed()) return moves;
-      const int u = order[idx];
-      while (try_node(rs, u)) {
-        ++moves;
-        improved = true;
-      }
-      tested_at_[u] = step_;
+  for (size_t popped = 0; head_ < queue_.size(); ++popped) {
+    if ((popped & 31) == 0 && deadline.passed()) break;
+    const int u = queue_[head_++];
+    queued_[u] = 0;
+    if (head_ > 4096 && head_ * 2 > queue_.size()) {  // keep the queue compact
+      queue_.erase(queue_.begin(), queue_.begin() + static_cast<long>(head_));
+      head_ = 0;
+    }
+    if (try_node(rs, u)) {
+      ++moves;
+      activate(u);
     }
   }
   return moves;

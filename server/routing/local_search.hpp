@@ -20,8 +20,10 @@ class LocalSearch {
   explicit LocalSearch(const SearchContext& ctx) : ctx_(ctx) {}
 
   // Improves `routes` until no move helps or the deadline passes. Returns the number of moves applied.
-  // `changed` flags the routes that changed since the last local optimum (empty: all of them).
-  int run(RouteSet& routes, Rng& rng, const Deadline& deadline, const std::vector<char>& changed = {});
+  // A work queue holds the customers to examine: at first `start` (null: every customer), then the
+  // customers whose neighbours a move changed (the ends of every re-joined segment). This keeps the
+  // cost of a search after a small perturbation proportional to the perturbation, not to n.
+  int run(RouteSet& routes, Rng& rng, const Deadline& deadline, const std::vector<int>* start = nullptr);
 
  private:
   bool try_node(RouteSet& rs, int u);
@@ -32,10 +34,13 @@ class LocalSearch {
   bool apply_if_better(RouteSet& rs, int ra, const Segment* sa, int na, int rb, const Segment* sb, int nb);
   bool apply_if_better(RouteSet& rs, int r, const Segment* s, int n);
 
+  void activate(int node);
+  void activate_ends(const RouteSet& rs, const Segment* s, int n);
+
   const SearchContext& ctx_;
-  std::vector<long> tested_at_;    // per node: step at which it was last examined
-  std::vector<long> modified_at_;  // per route: step at which it last changed
-  long step_ = 0;
+  std::vector<int> queue_;      // customers to examine, FIFO from head_
+  size_t head_ = 0;
+  std::vector<char> queued_;    // per node: in queue_ after head_
 };
 
 }  // namespace muitare::routing

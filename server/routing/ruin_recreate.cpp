@@ -24,7 +24,7 @@ double insertion_delta(const RouteSet& rs, int r, int p, int node) {
 
 }  // namespace
 
-std::vector<int> RuinRecreate::ruin(RouteSet& rs, Rng& rng, std::vector<char>& changed) const {
+std::vector<int> RuinRecreate::ruin(RouteSet& rs, Rng& rng, std::vector<int>& touched) const {
   std::vector<int> removed;
   const int k = rs.num_routes();
   const double avg_route = static_cast<double>(ctx_.customers.size()) / k;
@@ -53,16 +53,17 @@ std::vector<int> RuinRecreate::ruin(RouteSet& rs, Rng& rng, std::vector<char>& c
     const int start = uniform_int(rng, lo, hi);
     std::vector<int> seq = rs.sequence(r);
     removed.insert(removed.end(), seq.begin() + start, seq.begin() + start + len);
+    if (start - 1 >= 1) touched.push_back(seq[start - 1]);
+    if (start + len <= size) touched.push_back(seq[start + len]);
     seq.erase(seq.begin() + start, seq.begin() + start + len);
     rs.set_sequence(r, std::move(seq));
     ruined[r] = 1;
-    changed[r] = 1;
     ++done;
   }
   return removed;
 }
 
-void RuinRecreate::recreate(RouteSet& rs, std::vector<int> removed, Rng& rng, std::vector<char>& changed) const {
+void RuinRecreate::recreate(RouteSet& rs, std::vector<int> removed, Rng& rng, std::vector<int>& touched) const {
   // Order: random, far from the depots first, or close first (SISR uses a similar mix).
   const double pick = uniform(rng);
   if (pick < 0.5) {
@@ -104,11 +105,14 @@ void RuinRecreate::recreate(RouteSet& rs, std::vector<int> removed, Rng& rng, st
       best_p = rs.last_position(best_r);
     }
     rs.insert(u, best_r, best_p);
-    changed[best_r] = 1;
+    const auto& seq = rs.sequence(best_r);
+    touched.push_back(u);
+    if (best_p >= 1) touched.push_back(seq[best_p]);
+    if (best_p + 2 < static_cast<int>(seq.size())) touched.push_back(seq[best_p + 2]);
   }
 }
 
-void RuinRecreate::fill_empty_routes(RouteSet& rs, std::vector<char>& changed) const {
+void RuinRecreate::fill_empty_routes(RouteSet& rs, std::vector<int>& touched) const {
   if (!ctx_.nonempty_routes) return;
   const CostView& c = rs.cost();
   for (int r = 0; r < rs.num_routes(); ++r) {
@@ -130,18 +134,21 @@ void RuinRecreate::fill_empty_routes(RouteSet& rs, std::vector<char>& changed) c
       }
     }
     if (best < 0) return;  // not enough customers: the caller validated this cannot happen
-    changed[rs.route_of(best)] = 1;
+    const auto& src = rs.sequence(rs.route_of(best));
+    const int i = rs.position_of(best);
+    if (i - 1 >= 1) touched.push_back(src[i - 1]);
+    if (i + 1 < static_cast<int>(src.size())) touched.push_back(src[i + 1]);
     rs.remove(best);
     rs.insert(best, r, 0);
-    changed[r] = 1;
+    touched.push_back(best);
   }
 }
 
-std::vector<char> RuinRecreate::apply(RouteSet& rs, Rng& rng) const {
-  std::vector<char> changed(rs.num_routes(), 0);
-  recreate(rs, ruin(rs, rng, changed), rng, changed);
-  fill_empty_routes(rs, changed);
-  return changed;
+std::vector<int> RuinRecreate::apply(RouteSet& rs, Rng& rng) const {
+  std::vector<int> touched;
+  recreate(rs, ruin(rs, rng, touched), rng, touched);
+  fill_empty_routes(rs, touched);
+  return touched;
 }
 
 }  // namespace muitare::routing

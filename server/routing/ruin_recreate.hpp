@@ -21,19 +21,19 @@ class RuinRecreate {
  public:
   RuinRecreate(const SearchContext& ctx, RuinParams params) : ctx_(ctx), params_(params) {}
 
-  // Ruins and rebuilds `routes`; returns per route whether it changed.
-  std::vector<char> apply(RouteSet& routes, Rng& rng) const;
+  // Ruins and rebuilds `routes`; returns the customers whose predecessor or successor changed.
+  std::vector<int> apply(RouteSet& routes, Rng& rng) const;
 
-  // Inserts the given unrouted customers one by one (also the construction heuristic); flags the routes
-  // that received a customer in `changed`.
-  void recreate(RouteSet& routes, std::vector<int> removed, Rng& rng, std::vector<char>& changed) const;
+  // Inserts the given unrouted customers one by one (also the construction heuristic); appends the
+  // customers whose neighbours changed to `touched`.
+  void recreate(RouteSet& routes, std::vector<int> removed, Rng& rng, std::vector<int>& touched) const;
 
   // With nonempty routes required, gives every empty route one customer taken from a route that keeps
   // at least one, choosing the transfer that raises the longest route least.
-  void fill_empty_routes(RouteSet& routes, std::vector<char>& changed) const;
+  void fill_empty_routes(RouteSet& routes, std::vector<int>& touched) const;
 
  private:
-  std::vector<int> ruin(RouteSet& routes, Rng& rng, std::vector<char>& changed) const;
+  std::vector<int> ruin(RouteSet& routes, Rng& rng, std::vector<int>& touched) const;
 
   const SearchContext& ctx_;
   RuinParams params_;

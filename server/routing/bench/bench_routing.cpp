@@ -3,11 +3,17 @@
 //   BENCH routing.gap.<instance>.m<M> <pct> %       (mean over seeds)
 //   BENCH routing.gap_mean.le100_100ms <pct> %      (instances <= 100 nodes, m in {3,5,7,10})
 //   BENCH routing.gap_mean.150to318_1s <pct> %      (instances of 150-318 nodes, every m)
+//   BENCH routing.explore.n<N>.k<K>.t<T>ms.gap <pct> %   (open paths from K distinct depots, slightly
+//         asymmetric costs, as the global planner uses it: gap of a T ms solve to a 2 s solve)
+//   BENCH routing.explore.n<N>.k<K>.t<T>ms.ms <ms> ms    (median wall time of that solve)
 // Data: --data DIR or $MUITARE_REFERENCE_DATA (DIR/mtsp/best-known-minmax.csv and DIR/mtsp/instances).
+#include <algorithm>
+#include <cmath>
 #include <cstdlib>
 #include <fstream>
 #include <iostream>
 #include <map>
+#include <random>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -32,7 +38,72 @@ bool read_file(const std::string& path, std::string& out) {
   return true;
 }
 
-bool wanted(const std::string& only, const std::string& name) { return name.rfind(only, 0) == 0 || only.rfind(name, 0) == 0; }
+// A benchmark name is run when it and the MUITARE_BENCH_ONLY prefix agree on their common start.
+bool wanted(const std::string& only, const std::string& name) {
+  return name.rfind(only, 0) == 0 || only.rfind(name, 0) == 0;
+}
+
+// Cells of a 120 m x 80 m floor and K agents; travel costs Euclidean x (1 + up to 20% one-way detour),
+// like A* distances on a roadmap with ramps.
+muitare::routing::Problem explore_like(int cells, int agents, uint64_t seed) {
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<double> ux(0, 120), uy(0, 80), detour(0, 0.2);
+  const int n = cells + agents;
+  std::vector<double> x(n), y(n);
+  for (int i = 0; i < n; ++i) {
+    x[i] = ux(rng);
+    y[i] = uy(rng);
+  }
+  muitare::routing::Problem p;
+  p.num_nodes = n;
+  p.cost.assign(static_cast<size_t>(n) * n, 0.0);
+  for (int i = 0; i < n; ++i) {
+    for (int j = 0; j < n; ++j) {
+      if (i != j) p.cost[i * n + j] = std::hypot(x[i] - x[j], y[i] - y[j]) * (1.0 + detour(rng));
+    }
+  }
+  for (int a = 0; a < agents; ++a) p.depots.push_back(cells + a);
+  p.closed_tours = false;
+  p.seed = seed;
+  return p;
+}
+
+void explore_bench(const std::string& only) {
+  struct Case {
+    int cells;
+    int agents;
+  };
+  for (const Case c : {Case{40, 3}, Case{120, 3}, Case{120, 10}}) {
+    const std::string base = "routing.explore.n" + std::to_string(c.cells) + ".k" + std::to_string(c.agents);
+    if (!only.empty() && !wanted(only, base)) continue;
+    const int instances = 5;
+    std::vector<muitare::routing::Problem> problems;
+    std::vector<double> reference;
+    for (int i = 0; i < instances; ++i) {
+      problems.push_back(explore_like(c.cells, c.agents, 100 + i));
+      auto ref = problems.back();
+      ref.time_limit_ms = 2000;
+      reference.push_back(muitare::routing::solve(ref).minmax_cost);
+    }
+    for (int t : {5, 15, 50}) {
+      double gap = 0;
+      std::vector<double> ms;
+      for (int i = 0; i < instances; ++i) {
+        auto p = problems[i];
+        p.time_limit_ms = t;
+        const auto sol = muitare::routing::solve(p);
+        gap += 100.0 * (sol.minmax_cost - reference[i]) / reference[i];
+        ms.push_back(sol.ms);
+      }
+      std::sort(ms.begin(), ms.end());
+      const std::string name = base + ".t" + std::to_string(t) + "ms";
+      std::cout << "BENCH " << name << ".gap " << gap / instances << " %\n";
+      std::cout << "BENCH " << name << ".ms " << ms[ms.size() / 2] << " ms\n";
+      std::cout.flush();
+    }
+  }
+}
+
 
 }  // namespace
 
@@ -57,6 +128,7 @@ int main(int argc, char** argv) {
   const char* only_env = std::getenv("MUITARE_BENCH_ONLY");
   const std::string only = only_env ? only_env : "";
   if (!only.empty() && !wanted(only, "routing.")) return 0;
+  explore_bench(only);
   if (data.empty()) {
     std::cerr << "bench-routing: no data: pass --data DIR or set MUITARE_REFERENCE_DATA (expects DIR/mtsp)\n";
     return 0;
