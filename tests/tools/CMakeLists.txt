@@ -5,3 +5,6 @@
 if(NOT TARGET test_shared_bus AND EXISTS ${CMAKE_SOURCE_DIR}/tests/shared/bus/CMakeLists.txt)
   add_subdirectory(${CMAKE_SOURCE_DIR}/tests/shared/bus ${CMAKE_BINARY_DIR}/tests/shared/bus)
 endif()
+
+muitare_test(test_tools_can SOURCES can_tools_test.cpp LIBS muitare_bus)
+add_dependencies(test_tools_can muitare-canbus muitare-candump muitare-cansend)
