@@ -11,3 +11,12 @@ add_test(NAME protocol.dbc_canmatrix
   COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/check_dbc.py ${CMAKE_SOURCE_DIR}/shared/protocol/muitare.dbc
           $<TARGET_FILE:protocol_dbc_vectors>)
 set_tests_properties(protocol.dbc_canmatrix PROPERTIES LABELS "shared/protocol" SKIP_RETURN_CODE 77 TIMEOUT 120)
+
+# bench-proto: encode/decode cost per keyframe, frames and bus time per keyframe, ISO-TP CPU cost.
+add_executable(bench-proto bench_proto.cpp)
+target_link_libraries(bench-proto PRIVATE muitare_protocol)
+target_include_directories(bench-proto PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+if(TARGET muitare_bus)  # the bus timing model (shared/bus/mem/frame_timing) gives bus time per keyframe
+  target_link_libraries(bench-proto PRIVATE muitare_bus)
+  target_compile_definitions(bench-proto PRIVATE MUITARE_HAVE_FRAME_TIMING)
+endif()
