@@ -8,3 +8,8 @@ endif()
 
 muitare_test(test_tools_can SOURCES can_tools_test.cpp LIBS muitare_bus)
 add_dependencies(test_tools_can muitare-canbus muitare-candump muitare-cansend)
+
+# Real vcan: the SocketCAN tests in a QEMU VM with Debian's kernel (or natively where vcan exists).
+# Exit status 77 (no qemu, no busybox-static, no kernel download) counts as skipped.
+add_test(NAME vcan_vm COMMAND ${CMAKE_SOURCE_DIR}/tools/vcan-vm/run ${CMAKE_BINARY_DIR})
+set_tests_properties(vcan_vm PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 400 LABELS "tools" RUN_SERIAL FALSE)
