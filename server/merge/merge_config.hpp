@@ -72,6 +72,7 @@ struct MergeConfig {
 
   // --- Baseline trust: length of the other agent's trajectory always repeated before merging.
   double trust_repeat_distance_m = 30.0;
+  double trust_confirm_ratio = 0.5;  // share of the repeated key poses that must match again to merge
 
   // --- Sub-map consistency: a merged edge that closes a cycle must agree with the sub-map's transforms.
   double cycle_translation_tolerance_m = 0.5;

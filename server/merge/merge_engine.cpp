@@ -502,9 +502,13 @@ struct MergeEngine::Impl {
         if (!pos) return;
         mark_visited(c, *pos);
         if (cfg.strategy == MergeStrategy::kTrust) {
-          const bool path_done = c.path.empty() || (c.path.back() - *pos).norm() <= cfg.overlap_reached_radius_m;
-          if (c.active_travelled_m >= cfg.trust_repeat_distance_m || path_done) {
-            if (c.L() > c.L0) {
+          // The fixed repetition is the whole point of this baseline: decide only once it is travelled
+          // (an empty path means the other agent has no key poses to repeat yet: hold and wait).
+          if (c.active_travelled_m >= cfg.trust_repeat_distance_m) {
+            // Confirmed when a good share of the repeated key poses matched again.
+            const double repeated = static_cast<double>(c.visited_other.size());
+            const int new_pairs = c.L() - c.L0;
+            if (new_pairs >= 1 && new_pairs >= cfg.trust_confirm_ratio * repeated) {
               finish_merge(c, /*refine=*/true);
             } else {
               reject(c, RejectReason::kNotConfirmed);

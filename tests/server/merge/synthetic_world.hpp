@@ -60,18 +60,27 @@ struct World {
     wall(1, y0, y1);
     wall(3, y0, y1);
   }
-  // Random clutter (cars, crates, pillars) in a region, seeded; keeps a free lane along lane_y.
-  void add_clutter(double x0, double y0, double x1, double y1, int count, uint32_t seed, double lane_y,
-                   double lane_half_width = 1.5) {
+  // Random clutter (cars, crates, pillars) in a region, seeded; keeps the given rectangles free (lanes
+  // the agents drive along), each as (x0, y0, x1, y1).
+  void add_clutter(double x0, double y0, double x1, double y1, int count, uint32_t seed,
+                   const std::vector<Eigen::Vector4d>& keep_free, Eigen::Vector2d offset = Eigen::Vector2d::Zero()) {
     std::mt19937 rng(seed);
     std::uniform_real_distribution<double> ux(x0, x1), uy(y0, y1), us(0.4, 2.5), uh(0.5, 2.8);
     int placed = 0;
     for (int tries = 0; placed < count && tries < 50 * count; ++tries) {
       const double cx = ux(rng), cy = uy(rng), sx = us(rng), sy = us(rng), h = uh(rng);
-      if (std::abs(cy - lane_y) < lane_half_width + sy / 2) continue;
-      add(cx - sx / 2, cy - sy / 2, cx + sx / 2, cy + sy / 2, h);
+      bool blocked = false;
+      for (const auto& r : keep_free) {
+        if (cx + sx / 2 > r[0] && cx - sx / 2 < r[2] && cy + sy / 2 > r[1] && cy - sy / 2 < r[3]) blocked = true;
+      }
+      if (blocked) continue;
+      add(cx - sx / 2 + offset.x(), cy - sy / 2 + offset.y(), cx + sx / 2 + offset.x(), cy + sy / 2 + offset.y(), h);
       ++placed;
     }
+  }
+  void add_clutter(double x0, double y0, double x1, double y1, int count, uint32_t seed, double lane_y,
+                   double lane_half_width = 1.5) {
+    add_clutter(x0, y0, x1, y1, count, seed, {Eigen::Vector4d(x0 - 1, lane_y - lane_half_width, x1 + 1, lane_y + lane_half_width)});
   }
 };
 

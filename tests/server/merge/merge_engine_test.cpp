@@ -1,0 +1,81 @@
+#include "server/merge/merge_engine.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cstdio>
+
+#include "tests/server/merge/scenario.hpp"
+
+namespace muitare::server::merge {
+namespace {
+
+void print(const test::RunResult& r, const char* label) {
+  for (const auto& e : r.events) {
+    std::printf("[%s] t=%6.1f %-22s cand=%llu a=%u/%u b=%u/%u w=%.3f agent=%u reason=%s\n", label, e.time_s,
+                to_string(e.kind), static_cast<unsigned long long>(e.candidate), e.a.agent, e.a.session, e.b.agent,
+                e.b.session, e.w, e.agent, to_string(e.reason));
+  }
+  for (const auto& c : r.candidates) {
+    std::printf("[%s] candidate %llu state=%s L=%d w=%.3f gain=%.4f verify=%.1f m %.1f s\n", label,
+                static_cast<unsigned long long>(c.id), to_string(c.state), c.overlap_length, c.w, c.gain,
+                c.verify_distance_m, c.verify_time_s);
+  }
+  std::printf("[%s] place matches %llu, invalid sequences %llu, merges %llu, rejections %llu, worst error %.3f m %.3f deg\n",
+              label, static_cast<unsigned long long>(r.stats.place_matches),
+              static_cast<unsigned long long>(r.stats.sequences_invalid), static_cast<unsigned long long>(r.stats.merges),
+              static_cast<unsigned long long>(r.stats.rejections), r.worst_merge_translation_error_m,
+              r.worst_merge_rotation_error_deg);
+}
+
+bool merged(const test::RunResult& r) {
+  return std::any_of(r.events.begin(), r.events.end(), [](const MergeEvent& e) { return e.kind == MergeEvent::Kind::kMerged; });
+}
+
+TEST(MergeEngineEndToEnd, MuiTareMergesATrueOverlapAccurately) {
+  MergeConfig cfg;
+  const auto r = test::run(test::overlap_scenario(), cfg);
+  print(r, "mui-tare overlap");
+  ASSERT_TRUE(merged(r));
+  EXPECT_EQ(r.wrong_merges, 0);
+  EXPECT_LT(r.worst_merge_translation_error_m, 0.2);
+  EXPECT_LT(r.worst_merge_rotation_error_deg, 1.0);
+  ASSERT_EQ(r.submaps.size(), 1u);
+  EXPECT_EQ(r.submaps[0].members.size(), 2u);
+}
+
+TEST(MergeEngineEndToEnd, MuiTareRejectsThePlantedFalseOverlap) {
+  MergeConfig cfg;
+  const auto r = test::run(test::aliased_scenario(), cfg);
+  print(r, "mui-tare aliased");
+  EXPECT_FALSE(merged(r));
+  EXPECT_GE(r.stats.candidates, 1u) << "the aliased rooms must be detected as a candidate";
+  EXPECT_TRUE(r.any_request) << "a candidate below the threshold is verified actively";
+  const bool rejected_low_gain = std::any_of(r.events.begin(), r.events.end(), [](const MergeEvent& e) {
+    return e.kind == MergeEvent::Kind::kRejected && e.reason == RejectReason::kLowGain;
+  });
+  EXPECT_TRUE(rejected_low_gain);
+  EXPECT_EQ(r.submaps.size(), 2u);
+}
+
+TEST(MergeEngineEndToEnd, SmmrMergesTheFalseOverlap) {
+  MergeConfig cfg;
+  cfg.strategy = MergeStrategy::kSmmr;
+  const auto r = test::run(test::aliased_scenario(), cfg);
+  print(r, "smmr aliased");
+  EXPECT_GE(r.wrong_merges, 1);
+}
+
+TEST(MergeEngineEndToEnd, TrustRepeatsThenDecides) {
+  MergeConfig cfg;
+  cfg.strategy = MergeStrategy::kTrust;
+  const auto aliased = test::run(test::aliased_scenario(), cfg);
+  print(aliased, "trust aliased");
+  EXPECT_FALSE(merged(aliased));
+  const auto overlap = test::run(test::overlap_scenario(), cfg);
+  print(overlap, "trust overlap");
+  EXPECT_TRUE(merged(overlap));
+  EXPECT_EQ(overlap.wrong_merges, 0);
+}
+
+}  // namespace
+}  // namespace muitare::server::merge
