@@ -1,0 +1,68 @@
+// Every parameter of the exploration planner, with its default and its meaning, in one place.
+// Lengths in metres, angles in degrees, times in seconds unless the name says otherwise. All of them are
+// expressed in the sub-map frame M (z up), the frame the planner works in.
+#pragma once
+
+#include <cstdint>
+
+namespace muitare::explore {
+
+// What the agents do once no exploring cell is left.
+enum class CompletionBehaviour {
+  kReturnToStart,  // plan a path back to the first pose each agent was given, then report done
+  kStop,           // stay where they are (empty path) and report done
+};
+
+struct ExploreConfig {
+  // --- World model -------------------------------------------------------------------------------------
+  double voxel_size_m = 1.0;       // surface voxels (coverage) and ground columns (traversability), xy edge
+  double ground_bin_m = 0.2;       // vertical resolution of the per-column height bins
+  double max_point_range_m = 40;   // scan points farther than this from the sensor are ignored (sparse, noisy)
+  double min_point_range_m = 0.5;  // closer ones too (the robot's own body)
+  double sensor_height_m = 1.0;    // lidar above the ground it stands on; the ground under a scan is z_S - this
+  // The lidar cannot see the ground close around itself (a VLP-16 at 1 m sees it from about 3.7 m on); the
+  // ground under the sensor, in a disc of this radius, is taken as observed (a column that shows an obstacle
+  // above it still is not traversable).
+  double footprint_fill_radius_m = 3.0;
+
+  // --- Traversability (ground robot, multi-level) --------------------------------------------------------
+  double max_step_m = 0.35;           // height change allowed between neighbouring ground columns
+  double max_slope_deg = 25;          // ... or this slope, whichever is larger over the column distance
+  double clearance_m = 1.2;           // free height needed above a ground surface (no points in it)
+  double ground_tolerance_m = 0.15;   // points this close above a surface belong to it (rough ground)
+  double obstacle_penalty_m = 0.5;    // extra cost entering a column next to an obstacle (keeps off walls)
+
+  // --- Coverage (what a viewpoint sees) ------------------------------------------------------------------
+  double coverage_range_m = 12;         // a surface point counts as covered once seen from at most this far
+  double vertical_fov_half_deg = 15;    // lidar vertical half field of view (VLP-16: +-15)
+  double frontier_view_range_m = 6;     // a viewpoint this close (with line of sight) resolves a ground frontier
+  int frontier_weight = 4;              // a frontier counts as this many surface points in the set cover
+
+  // --- Global subspace grid (TARE cells) -----------------------------------------------------------------
+  double cell_size_xy_m = 10;
+  double cell_size_z_m = 5;
+  int cell_min_uncovered = 8;   // a cell with at least this many uncovered surface voxels is exploring
+  int cell_min_frontiers = 2;   // ... or at least this many ground frontiers
+
+  // --- Local planner -------------------------------------------------------------------------------------
+  double local_horizon_half_xy_m = 15;  // local horizon: a box of 30 m x 30 m around the agent ...
+  double local_horizon_half_z_m = 4;    // ... and +-4 m in height (one floor of the garage)
+  double viewpoint_spacing_m = 2;       // candidate viewpoints on a grid of this spacing on reachable ground
+  int min_viewpoint_gain = 3;           // stop adding viewpoints whose marginal gain is below this (weighted)
+  int greedy_repetitions = 8;           // randomized greedy set cover, best of this many (TARE)
+  int greedy_top_k = 3;                 // each greedy step picks at random among the k best gains
+  int max_viewpoints = 12;              // at most this many viewpoints per local path
+
+  // --- Roadmap and global planner ------------------------------------------------------------------------
+  int roadmap_block_cells = 4;        // roadmap nodes: one per connected ground patch of 4 x 4 columns
+  double cell_anchor_radius_m = 8;    // a cell without reachable ground is reached via a roadmap node this close
+  int global_time_limit_ms = 5;       // routing solver time limit per call
+  uint64_t seed = 1;                  // all randomness (set cover, routing) derives from this
+
+  // --- Replanning and completion -------------------------------------------------------------------------
+  double replan_period_s = 1.0;  // the caller should call plan() this often, and on events (merge, path end)
+  CompletionBehaviour on_complete = CompletionBehaviour::kReturnToStart;
+  double arrival_radius_m = 1.5;  // within this of its start an agent that returns is done
+};
+
+}  // namespace muitare::explore

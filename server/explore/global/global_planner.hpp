@@ -1,0 +1,52 @@
+// The global planner of MUI-TARE (Algorithm 3, eq. 4): the exploring cells outside the agents' local
+// horizons, each anchored at a reachable roadmap node; the distance matrix D' between agents and cells by
+// Dijkstra on the roadmap; then min-max multi-depot routing (cooperative) or one single-agent open TSP per
+// agent (independent, mTARE; TARE when there is one agent).
+#pragma once
+
+#include <Eigen/Core>
+#include <cstdint>
+#include <map>
+#include <string>
+#include <vector>
+
+#include "server/explore/graph/nav_graph.hpp"
+#include "server/explore/plan_result.hpp"
+#include "server/explore/world/world_model.hpp"
+
+namespace muitare::explore {
+
+struct GlobalPlanRequest {
+  std::vector<int> agent_nodes;               // traversability node per agent (all valid)
+  PlanMode mode = PlanMode::kCooperative;
+  uint64_t seed = 1;
+  std::vector<std::vector<uint64_t>> warm_start;  // previous cell keys per agent (optional, same order)
+};
+
+struct GlobalPlan {
+  std::vector<std::vector<uint64_t>> cells;   // per agent: cell keys in visiting order
+  std::vector<std::vector<int>> path_nodes;   // per agent: traversability nodes (roadmap representatives),
+                                              // from the agent through its cells' anchors
+  std::vector<double> cost;                   // per agent: roadmap length of its route
+  int routed_cells = 0;       // exploring cells handed to the routing
+  int local_cells = 0;        // exploring cells left to the local planners (inside a horizon)
+  int unreachable_cells = 0;  // exploring cells no agent can reach
+  std::string message;
+};
+
+class GlobalPlanner {
+ public:
+  explicit GlobalPlanner(const ExploreConfig& config) : config_(config) {}
+  GlobalPlan plan(const WorldModel& world, const NavGraph& nav, const Roadmap& roadmap,
+                  const GlobalPlanRequest& request);
+
+ private:
+  ExploreConfig config_;
+};
+
+// The status a cell has from its counts (TARE): no data -> unexplored; uncovered surface or frontiers above
+// the thresholds -> exploring; otherwise (or exhausted) explored.
+enum class CellState { kUnexplored, kExploring, kExplored };
+CellState cell_state(const WorldModel::CellCounts& counts, const ExploreConfig& config);
+
+}  // namespace muitare::explore

@@ -1,0 +1,249 @@
+#include "server/explore/submap_planner.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+
+#include "server/explore/global/global_planner.hpp"
+#include "server/explore/graph/nav_graph.hpp"
+#include "server/explore/local/local_planner.hpp"
+#include "server/explore/world/world_model.hpp"
+
+namespace muitare::explore {
+
+namespace {
+double ms_since(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+}
+// How far below / above an agent's pose its ground may be (the pose may be the body or the sensor).
+constexpr double kGroundBelowPose = 2.5;
+constexpr double kGroundAbovePose = 0.5;
+constexpr int kGroundSearchCells = 2;
+}  // namespace
+
+const char* to_string(AgentStatus s) {
+  switch (s) {
+    case AgentStatus::kExploring: return "exploring";
+    case AgentStatus::kWaiting: return "waiting";
+    case AgentStatus::kReturning: return "returning";
+    case AgentStatus::kDone: return "done";
+    case AgentStatus::kNoTraversableNeighbourhood: return "no_traversable_neighbourhood";
+    case AgentStatus::kNoPose: return "no_pose";
+    case AgentStatus::kInvalidPose: return "invalid_pose";
+  }
+  return "?";
+}
+
+const char* to_string(PlanMode m) { return m == PlanMode::kCooperative ? "cooperative" : "independent"; }
+
+SubmapPlanner::SubmapPlanner(const ExploreConfig& config)
+    : config_(config), world_(std::make_unique<WorldModel>(config)) {}
+SubmapPlanner::~SubmapPlanner() = default;
+SubmapPlanner::SubmapPlanner(SubmapPlanner&&) noexcept = default;
+SubmapPlanner& SubmapPlanner::operator=(SubmapPlanner&&) noexcept = default;
+
+void SubmapPlanner::add_scan(AgentId, const Eigen::Isometry3d& T_M_S, std::span<const Eigen::Vector3f> points_S) {
+  dropped_points_ += world_->add_scan(T_M_S, points_S);
+}
+
+void SubmapPlanner::set_agent_pose(AgentId agent, const Eigen::Isometry3d& T_M_A) {
+  set_agent_position(agent, T_M_A.translation());
+}
+
+void SubmapPlanner::set_agent_position(AgentId agent, const Eigen::Vector3d& p_M) {
+  AgentState& a = agents_[agent];
+  if (!a.has_pose && p_M.allFinite()) a.start_M = p_M;
+  a.has_pose = a.has_pose || p_M.allFinite();
+  a.position_M = p_M;  // may be NaN: reported as kInvalidPose by plan()
+}
+
+void SubmapPlanner::forget_agent(AgentId agent) {
+  agents_.erase(agent);
+  last_routes_.erase(agent);
+}
+
+bool SubmapPlanner::replan_due(double now_s) const { return now_s - last_plan_s_ >= config_.replan_period_s; }
+
+size_t SubmapPlanner::surface_voxels() const { return world_->voxels().size(); }
+size_t SubmapPlanner::covered_surface_voxels() const { return world_->covered_voxels(); }
+size_t SubmapPlanner::scan_points_dropped() const { return dropped_points_; }
+
+SubmapPlanner::CellStatus SubmapPlanner::cell_status(const Eigen::Vector3d& p_M) {
+  world_->update();
+  auto it = world_->cells().find(world_->cell_key(p_M));
+  if (it == world_->cells().end()) return CellStatus::kUnexplored;
+  switch (cell_state(it->second, config_)) {
+    case CellState::kUnexplored: return CellStatus::kUnexplored;
+    case CellState::kExploring: return CellStatus::kExploring;
+    case CellState::kExplored: return CellStatus::kExplored;
+  }
+  return CellStatus::kUnexplored;
+}
+
+PathResult SubmapPlanner::plan_path(const Eigen::Vector3d& from_M, const Eigen::Vector3d& to_M) {
+  PathResult r;
+  if (!from_M.allFinite() || !to_M.allFinite()) {
+    r.message = "start or goal not finite";
+    return r;
+  }
+  world_->update();
+  const NavGraph nav = build_nav_graph(*world_);
+  const int s = nav.find_node(from_M, kGroundBelowPose, kGroundAbovePose, kGroundSearchCells);
+  const int t = nav.find_node(to_M, kGroundBelowPose, kGroundAbovePose, kGroundSearchCells);
+  if (s < 0 || t < 0) {
+    r.message = s < 0 ? "no traversable ground near the start" : "no traversable ground near the goal";
+    return r;
+  }
+  float len = 0;
+  const std::vector<int> nodes = astar(nav.graph, s, t, &len);
+  if (nodes.empty()) {
+    r.message = "goal not reachable on the traversability graph";
+    return r;
+  }
+  r.found = true;
+  r.length_m = len;
+  for (int v : nodes) r.path_M.push_back(nav.graph.pos[v].cast<double>());
+  return r;
+}
+
+PlanResult SubmapPlanner::plan(double now_s, std::span<const AgentId> agent_ids, PlanMode mode) {
+  PlanResult result;
+  last_plan_s_ = now_s;
+  ++plan_count_;
+  const auto t_world = std::chrono::steady_clock::now();
+  world_->update();
+  const NavGraph nav = build_nav_graph(*world_);
+  const Roadmap roadmap = build_roadmap(nav, config_.roadmap_block_cells);
+  result.world_ms = ms_since(t_world);
+
+  for (const auto& [key, counts] : world_->cells()) {
+    switch (cell_state(counts, config_)) {
+      case CellState::kUnexplored: ++result.cells_unexplored; break;
+      case CellState::kExploring: ++result.cells_exploring; break;
+      case CellState::kExplored: ++result.cells_explored; break;
+    }
+  }
+
+  // Which agents can be planned for.
+  result.agents.resize(agent_ids.size());
+  std::vector<int> agent_node(agent_ids.size(), -1);
+  std::vector<size_t> active;  // indices into agent_ids with a valid ground node
+  for (size_t i = 0; i < agent_ids.size(); ++i) {
+    AgentPlan& ap = result.agents[i];
+    ap.agent = agent_ids[i];
+    auto it = agents_.find(agent_ids[i]);
+    if (it == agents_.end() || !it->second.has_pose) {
+      ap.status = AgentStatus::kNoPose;
+      continue;
+    }
+    if (!it->second.position_M.allFinite()) {
+      ap.status = AgentStatus::kInvalidPose;
+      continue;
+    }
+    agent_node[i] = nav.find_node(it->second.position_M, kGroundBelowPose, kGroundAbovePose, kGroundSearchCells);
+    if (agent_node[i] < 0) {
+      ap.status = AgentStatus::kNoTraversableNeighbourhood;
+      continue;
+    }
+    active.push_back(i);
+  }
+  if (agent_ids.empty()) result.message = "no agents";
+  if (nav.graph.size() == 0) result.message = "empty map: no traversable ground yet";
+  if (active.empty()) return result;
+
+  // Global planner.
+  const auto t_global = std::chrono::steady_clock::now();
+  GlobalPlanRequest greq;
+  greq.mode = mode;
+  greq.seed = config_.seed;
+  for (size_t i : active) {
+    greq.agent_nodes.push_back(agent_node[i]);
+    auto it = last_routes_.find(agent_ids[i]);
+    greq.warm_start.push_back(it == last_routes_.end() ? std::vector<uint64_t>{} : it->second);
+  }
+  GlobalPlanner global(config_);
+  const GlobalPlan gplan = global.plan(*world_, nav, roadmap, greq);
+  result.global_ms = ms_since(t_global);
+  result.cells_unreachable = gplan.unreachable_cells;
+  if (!gplan.message.empty()) result.message = gplan.message;
+
+  // Local planner per agent, spliced with its global path.
+  LocalPlanner local(config_);
+  bool anything_to_do = gplan.routed_cells > 0;
+  std::vector<LocalPlan> lplans(active.size());
+  for (size_t a = 0; a < active.size(); ++a) {
+    const size_t i = active[a];
+    AgentPlan& ap = result.agents[i];
+    last_routes_[ap.agent] = gplan.cells[a];
+    const auto t_local = std::chrono::steady_clock::now();
+    LocalPlanRequest lreq;
+    lreq.agent_node = agent_node[i];
+    lreq.global_path_nodes = gplan.path_nodes[a];
+    lreq.seed = config_.seed * 7919 + plan_count_ * 131 + ap.agent;
+    AgentState& st = agents_[ap.agent];
+    if (st.has_committed &&
+        (nav.graph.pos[agent_node[i]] - st.committed).norm() <= static_cast<float>(config_.voxel_size_m))
+      st.has_committed = false;  // reached
+    lreq.has_committed = st.has_committed;
+    lreq.committed = st.committed;
+    lplans[a] = local.plan(*world_, nav, lreq);
+    const LocalPlan& lp = lplans[a];
+    st.has_committed = lp.first_viewpoint >= 0;
+    if (st.has_committed) st.committed = nav.graph.pos[lp.first_viewpoint];
+    ap.local_ms = ms_since(t_local);
+    result.local_ms += ap.local_ms;
+    ap.viewpoints = lp.viewpoints;
+    ap.assigned_cells = static_cast<int>(gplan.cells[a].size());
+    ap.global_cost_m = gplan.cost[a];
+    for (int v : lp.path_nodes) ap.path_M.push_back(nav.graph.pos[v].cast<double>());
+    if (ap.path_M.empty() && lp.global_resume_index >= 0) {
+      // The global path does not start inside the reachable horizon: reach its first waypoint by A*.
+      const int goal = gplan.path_nodes[a][lp.global_resume_index];
+      for (int v : astar(nav.graph, agent_node[i], goal)) ap.path_M.push_back(nav.graph.pos[v].cast<double>());
+    }
+    ap.local_waypoints = ap.path_M.size();
+    if (lp.global_resume_index >= 0) {
+      const std::vector<int>& gp = gplan.path_nodes[a];
+      for (size_t k = static_cast<size_t>(lp.global_resume_index); k < gp.size(); ++k)
+        ap.path_M.push_back(nav.graph.pos[gp[k]].cast<double>());
+    }
+    const bool busy = lp.viewpoints > 0 || !gplan.cells[a].empty();
+    anything_to_do = anything_to_do || lp.viewpoints > 0;
+    ap.status = busy ? AgentStatus::kExploring : AgentStatus::kWaiting;
+    if (!busy) ap.path_M.clear(), ap.local_waypoints = 0;
+  }
+  for (const LocalPlan& lp : lplans) {
+    for (uint64_t c : lp.exhausted_cells) world_->mark_exhausted(c);
+    for (uint32_t v : lp.give_up_voxels) world_->give_up_voxel(v);
+    for (uint64_t f : lp.give_up_frontiers) world_->give_up_frontier(f);
+  }
+
+  // Completion: nothing routed and no local viewpoint anywhere.
+  result.exploration_complete = !anything_to_do;
+  if (result.exploration_complete) {
+    for (size_t i : active) {
+      AgentPlan& ap = result.agents[i];
+      AgentState& st = agents_[ap.agent];
+      ap.path_M.clear();
+      ap.local_waypoints = 0;
+      ap.status = AgentStatus::kDone;
+      if (config_.on_complete != CompletionBehaviour::kReturnToStart || st.returned) continue;
+      if ((st.position_M - st.start_M).norm() <= config_.arrival_radius_m) {
+        st.returned = true;
+        continue;
+      }
+      const int goal = nav.find_node(st.start_M, kGroundBelowPose, kGroundAbovePose, kGroundSearchCells);
+      const std::vector<int> nodes = goal >= 0 ? astar(nav.graph, agent_node[i], goal) : std::vector<int>{};
+      if (nodes.empty()) {
+        result.message = "no path back to the start of an agent";
+        continue;
+      }
+      for (int v : nodes) ap.path_M.push_back(nav.graph.pos[v].cast<double>());
+      ap.local_waypoints = ap.path_M.size();
+      ap.status = AgentStatus::kReturning;
+    }
+  }
+  return result;
+}
+
+}  // namespace muitare::explore

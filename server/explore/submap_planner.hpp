@@ -1,0 +1,79 @@
+// The exploration planner of one sub-map (MUI-TARE Algorithm 3 for one m): a TARE-style hierarchy in the
+// sub-map frame M. Keyframes grow the world model; plan() runs the global planner (roadmap distances, min-max
+// routing over exploring cells) and one local planner per agent (viewpoints, set cover, TSP) and splices them.
+//
+// Usage (the server's main loop):
+//   SubmapPlanner planner(config);
+//   planner.add_scan(agent, T_M_S, keyframe.points_S);      // per keyframe; on a merge, build a new planner
+//   planner.set_agent_pose(agent, T_M_A);                     // latest odometry, mapped into M
+//   PlanResult r = planner.plan(now_s, agents, PlanMode::kCooperative);   // about 1 Hz and on events
+//
+// Not thread-safe; no I/O; deterministic for a given input sequence and config seed (up to the routing
+// solver's time limit).
+#pragma once
+
+#include <Eigen/Geometry>
+#include <map>
+#include <memory>
+#include <span>
+
+#include "server/explore/explore_config.hpp"
+#include "server/explore/plan_result.hpp"
+
+namespace muitare::explore {
+
+class WorldModel;
+
+class SubmapPlanner {
+ public:
+  explicit SubmapPlanner(const ExploreConfig& config = {});
+  ~SubmapPlanner();
+  SubmapPlanner(SubmapPlanner&&) noexcept;
+  SubmapPlanner& operator=(SubmapPlanner&&) noexcept;
+
+  // Grow the world model from one scan: points in the sensor frame S, T_M_S places S in M. Points that are
+  // not finite or out of range are dropped (counted in scan_points_dropped()). Cheap: no planning here.
+  void add_scan(AgentId agent, const Eigen::Isometry3d& T_M_S, std::span<const Eigen::Vector3f> points_S);
+
+  // Latest pose of agent body A in M. The first pose given is the agent's start (kReturnToStart).
+  void set_agent_pose(AgentId agent, const Eigen::Isometry3d& T_M_A);
+  void set_agent_position(AgentId agent, const Eigen::Vector3d& p_M);
+  void forget_agent(AgentId agent);
+
+  // Plan for the listed agents (the agents of this sub-map). now_s is the caller's clock.
+  PlanResult plan(double now_s, std::span<const AgentId> agents, PlanMode mode);
+
+  // True when replan_period_s has passed since the last plan() (the caller also replans on events).
+  bool replan_due(double now_s) const;
+
+  // A* on the traversability graph between the ground points nearest to two positions in M.
+  PathResult plan_path(const Eigen::Vector3d& from_M, const Eigen::Vector3d& to_M);
+
+  // Status of the subspace cell containing p_M (for displays and tests).
+  enum class CellStatus { kUnexplored, kExploring, kExplored };
+  CellStatus cell_status(const Eigen::Vector3d& p_M);
+
+  size_t surface_voxels() const;
+  size_t covered_surface_voxels() const;
+  size_t scan_points_dropped() const;
+  const ExploreConfig& config() const { return config_; }
+
+ private:
+  struct AgentState {
+    bool has_pose = false;
+    Eigen::Vector3d position_M = Eigen::Vector3d::Zero();
+    Eigen::Vector3d start_M = Eigen::Vector3d::Zero();
+    bool returned = false;
+    bool has_committed = false;                       // its next viewpoint, kept across replans
+    Eigen::Vector3f committed = Eigen::Vector3f::Zero();
+  };
+  ExploreConfig config_;
+  std::unique_ptr<WorldModel> world_;
+  std::map<AgentId, AgentState> agents_;
+  double last_plan_s_ = -1e300;
+  uint64_t plan_count_ = 0;
+  std::map<AgentId, std::vector<uint64_t>> last_routes_;  // previous cells per agent, warm start
+  size_t dropped_points_ = 0;
+};
+
+}  // namespace muitare::explore

@@ -1,0 +1,269 @@
+#include "server/explore/world/world_model.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+namespace muitare::explore {
+
+namespace {
+uint64_t column_key(int ix, int iy) { return pack_key({ix, iy, 0}); }
+}  // namespace
+
+WorldModel::WorldModel(const ExploreConfig& config) : config_(config) {
+  columns_.reserve(1 << 14);
+  voxel_index_.reserve(1 << 14);
+}
+
+size_t WorldModel::add_scan(const Eigen::Isometry3d& T_M_S, std::span<const Eigen::Vector3f> points_S) {
+  if (!T_M_S.matrix().allFinite()) return points_S.size();
+  const Eigen::Isometry3f T = T_M_S.cast<float>();
+  const Eigen::Vector3f origin = T.translation();
+  const float rmin = static_cast<float>(config_.min_point_range_m);
+  const float rmax = static_cast<float>(config_.max_point_range_m);
+  const double res = config_.voxel_size_m;
+  size_t dropped = 0;
+  for (const Eigen::Vector3f& pS : points_S) {
+    if (!pS.allFinite()) {
+      ++dropped;
+      continue;
+    }
+    const float range = pS.norm();
+    if (range < rmin || range > rmax) {
+      ++dropped;
+      continue;
+    }
+    const Eigen::Vector3f p = T * pS;
+    int ix = 0, iy = 0, iz = 0;
+    if (!grid_index(p.x(), res, &ix) || !grid_index(p.y(), res, &iy) ||
+        !grid_index(p.z(), config_.ground_bin_m, &iz)) {
+      ++dropped;
+      continue;
+    }
+    insert_ground_point(ix, iy, p.z());
+    insert_surface_point(p, range);
+  }
+  // The blind zone under the sensor: assumed ground at the sensor's foot (see footprint_fill_radius_m).
+  const float zg = origin.z() - static_cast<float>(config_.sensor_height_m);
+  const double r = config_.footprint_fill_radius_m;
+  int cx = 0, cy = 0;
+  if (r > 0 && grid_index(origin.x(), res, &cx) && grid_index(origin.y(), res, &cy)) {
+    const int n = static_cast<int>(std::ceil(r / res));
+    for (int dx = -n; dx <= n; ++dx) {
+      for (int dy = -n; dy <= n; ++dy) {
+        const double ddx = (cx + dx + 0.5) * res - origin.x(), ddy = (cy + dy + 0.5) * res - origin.y();
+        if (ddx * ddx + ddy * ddy > r * r) continue;
+        const uint64_t key = column_key(cx + dx, cy + dy);
+        Column& c = columns_[key];
+        c.fill_z = zg;
+        c.has_fill = true;
+        mark_dirty(key, c);
+      }
+    }
+  }
+  return dropped;
+}
+
+void WorldModel::mark_dirty(uint64_t key, Column& c) {
+  if (!c.dirty) {
+    c.dirty = true;
+    dirty_.push_back(key);
+  }
+}
+
+void WorldModel::insert_ground_point(int ix, int iy, float z) {
+  const uint64_t key = column_key(ix, iy);
+  Column& c = columns_[key];
+  const int iz = static_cast<int>(std::floor(z / config_.ground_bin_m));
+  auto it = std::lower_bound(c.bins.begin(), c.bins.end(), iz, [](const ZBin& b, int v) { return b.iz < v; });
+  if (it == c.bins.end() || it->iz != iz) {
+    it = c.bins.insert(it, ZBin{iz, z, z, 0});
+    mark_dirty(key, c);
+  }
+  if (z < it->z_min || z > it->z_max) mark_dirty(key, c);
+  it->z_min = std::min(it->z_min, z);
+  it->z_max = std::max(it->z_max, z);
+  ++it->count;
+}
+
+void WorldModel::insert_surface_point(const Eigen::Vector3f& p, float range) {
+  const double res = config_.voxel_size_m;
+  const Index3 vi{static_cast<int>(std::floor(p.x() / res)), static_cast<int>(std::floor(p.y() / res)),
+                  static_cast<int>(std::floor(p.z() / res))};
+  if (!index_in_range(vi)) return;
+  auto [it, inserted] = voxel_index_.try_emplace(pack_key(vi), static_cast<uint32_t>(voxels_.size()));
+  if (inserted) {
+    SurfaceVoxel v;
+    v.z_min = v.z_max = p.z();
+    v.cell = cell_key(p.cast<double>());
+    voxels_.push_back(v);
+    cell_voxels_[v.cell].push_back(it->second);
+    CellCounts& cc = cells_[v.cell];
+    ++cc.surface;
+    ++cc.uncovered;
+  }
+  SurfaceVoxel& v = voxels_[it->second];
+  v.sum += p;
+  ++v.count;
+  v.z_min = std::min(v.z_min, p.z());
+  v.z_max = std::max(v.z_max, p.z());
+  if (!v.covered && range <= config_.coverage_range_m) {
+    if (!v.given_up) --cells_[v.cell].uncovered;
+    v.covered = true;
+    ++covered_count_;
+  }
+}
+
+// Ground levels of one column: chains of bins with no vertical gap larger than ground_tolerance_m; the top
+// of a chain is a ground surface when nothing is observed within clearance_m above it.
+void WorldModel::recompute_ground(Column& c) const {
+  c.ground.clear();
+  const float tol = static_cast<float>(config_.ground_tolerance_m);
+  const float clear = static_cast<float>(config_.clearance_m);
+  size_t i = 0;
+  while (i < c.bins.size()) {
+    size_t j = i;
+    while (j + 1 < c.bins.size() && c.bins[j + 1].z_min <= c.bins[j].z_max + tol) ++j;
+    const float top = c.bins[j].z_max;
+    const bool free_above = j + 1 >= c.bins.size() || c.bins[j + 1].z_min > top + clear;
+    if (free_above) c.ground.push_back(GroundLevel{top, false, false});
+    i = j + 1;
+  }
+  bool observed = false;  // real points near the assumed ground override it
+  for (const ZBin& b : c.bins) observed = observed || (b.z_max >= c.fill_z - 1.0f && b.z_min <= c.fill_z + clear);
+  if (c.has_fill && !observed) {
+    GroundLevel g{c.fill_z, false, false};
+    c.ground.insert(std::lower_bound(c.ground.begin(), c.ground.end(), g.z,
+                                     [](const GroundLevel& a, float z) { return a.z < z; }),
+                    g);
+  }
+}
+
+bool WorldModel::observed_near(const Column* c, float z, float below, float above) {
+  if (c == nullptr) return false;
+  if (c->has_fill && c->fill_z >= z - below && c->fill_z <= z + above) return true;
+  for (const ZBin& b : c->bins) {
+    if (b.z_max >= z - below && b.z_min <= z + above) return true;
+  }
+  return false;
+}
+
+void WorldModel::recompute_flags(int ix, int iy, Column& c) {
+  const float tol = static_cast<float>(config_.ground_tolerance_m);
+  const float clear = static_cast<float>(config_.clearance_m);
+  const double res = config_.voxel_size_m;
+  static constexpr int kDirs[4][2] = {{1, 0}, {-1, 0}, {0, 1}, {0, -1}};
+  for (GroundLevel& g : c.ground) {
+    bool frontier = false;
+    for (const auto& d : kDirs) {
+      const Column* n1 = column(ix + d[0], iy + d[1]);
+      if (observed_near(n1, g.z, 1.5f, clear)) continue;
+      const Column* n2 = column(ix + 2 * d[0], iy + 2 * d[1]);
+      if (!observed_near(n2, g.z, 1.5f, clear)) {
+        frontier = true;
+        break;
+      }
+    }
+    bool near_obstacle = false;
+    for (int dx = -1; dx <= 1 && !near_obstacle; ++dx) {
+      for (int dy = -1; dy <= 1 && !near_obstacle; ++dy) {
+        if (dx == 0 && dy == 0) continue;
+        const Column* n = column(ix + dx, iy + dy);
+        if (n == nullptr) continue;
+        for (const ZBin& b : n->bins) {
+          if (b.z_max > g.z + tol + 0.2f && b.z_min < g.z + clear) {
+            near_obstacle = true;
+            break;
+          }
+        }
+      }
+    }
+    g.near_obstacle = near_obstacle;
+    if (frontier != g.frontier) {
+      const Eigen::Vector3d p((ix + 0.5) * res, (iy + 0.5) * res, g.z);
+      cells_[cell_key(p)].frontiers += frontier ? 1 : -1;
+      g.frontier = frontier;
+    }
+  }
+}
+
+void WorldModel::update() {
+  if (dirty_.empty()) return;
+  const double res = config_.voxel_size_m;
+  std::vector<uint64_t> affected;
+  affected.reserve(dirty_.size() * 4);
+  for (uint64_t key : dirty_) {
+    Column& c = columns_[key];
+    c.dirty = false;
+    const Index3 ci = unpack_key(key);
+    for (const GroundLevel& g : c.ground) {
+      if (g.frontier) {
+        const Eigen::Vector3d p((ci.x + 0.5) * res, (ci.y + 0.5) * res, g.z);
+        --cells_[cell_key(p)].frontiers;
+      }
+    }
+    recompute_ground(c);
+    for (int dx = -2; dx <= 2; ++dx) {
+      for (int dy = -2; dy <= 2; ++dy) affected.push_back(column_key(ci.x + dx, ci.y + dy));
+    }
+  }
+  dirty_.clear();
+  std::sort(affected.begin(), affected.end());
+  affected.erase(std::unique(affected.begin(), affected.end()), affected.end());
+  for (uint64_t key : affected) {
+    auto it = columns_.find(key);
+    if (it == columns_.end()) continue;
+    const Index3 ci = unpack_key(key);
+    recompute_flags(ci.x, ci.y, it->second);
+  }
+}
+
+const WorldModel::Column* WorldModel::column(int ix, int iy) const {
+  auto it = columns_.find(column_key(ix, iy));
+  return it == columns_.end() ? nullptr : &it->second;
+}
+
+const std::vector<uint32_t>* WorldModel::cell_voxels(uint64_t cell) const {
+  auto it = cell_voxels_.find(cell);
+  return it == cell_voxels_.end() ? nullptr : &it->second;
+}
+
+void WorldModel::mark_exhausted(uint64_t cell) { cells_[cell].exhausted = true; }
+
+void WorldModel::give_up_voxel(uint32_t id) {
+  if (id >= voxels_.size()) return;
+  SurfaceVoxel& v = voxels_[id];
+  if (v.resolved()) return;
+  v.given_up = true;
+  --cells_[v.cell].uncovered;
+}
+
+void WorldModel::give_up_frontier(uint64_t key) { given_up_frontiers_.insert(key); }
+
+uint64_t WorldModel::frontier_key(int ix, int iy, float z) const {
+  return pack_key({ix, iy, static_cast<int>(std::floor(z / 0.5f))});
+}
+
+bool WorldModel::is_ground_voxel(const SurfaceVoxel& v) const {
+  const Eigen::Vector3f m = v.mean();
+  const double res = config_.voxel_size_m;
+  const Column* c = column(static_cast<int>(std::floor(m.x() / res)), static_cast<int>(std::floor(m.y() / res)));
+  if (c == nullptr) return false;
+  const float tol = static_cast<float>(config_.ground_tolerance_m);
+  for (const GroundLevel& g : c->ground) {
+    if (v.z_max <= g.z + tol + 0.05f && v.z_min >= g.z - 0.6f) return true;
+  }
+  return false;
+}
+
+Index3 WorldModel::cell_index(const Eigen::Vector3d& p) const {
+  return {static_cast<int>(std::floor(p.x() / config_.cell_size_xy_m)),
+          static_cast<int>(std::floor(p.y() / config_.cell_size_xy_m)),
+          static_cast<int>(std::floor(p.z() / config_.cell_size_z_m))};
+}
+
+Eigen::Vector3d WorldModel::cell_center(const Index3& c) const {
+  return {(c.x + 0.5) * config_.cell_size_xy_m, (c.y + 0.5) * config_.cell_size_xy_m,
+          (c.z + 0.5) * config_.cell_size_z_m};
+}
+
+}  // namespace muitare::explore

@@ -1,0 +1,108 @@
+// The world model of one sub-map, grown from scans (values in M):
+//  - surface voxels with a coverage flag (TARE's "covered surface": seen from within coverage_range_m);
+//  - ground columns: per xy column a list of height bins, from which the traversable ground levels of a
+//    multi-level world follow (a surface with clearance_m free above it); several per column (garage floors);
+//  - ground frontiers: traversable ground next to columns never observed at that height (occupancy boundary);
+//  - per subspace cell (10 x 10 x 5 m) the counts the cell status derives from.
+// Why columns of height bins and not OctoMap: a ground robot needs the surface height and the free height
+// above it, which a sorted bin list per column gives directly, and insertion is one hash lookup per point
+// (no ray casting), which keeps keyframe replay on a merge fast (figures in docs/explore.md).
+#pragma once
+
+#include <Eigen/Geometry>
+#include <span>
+#include <unordered_map>
+#include <unordered_set>
+#include <vector>
+
+#include "server/explore/explore_config.hpp"
+#include "server/explore/world/voxel_key.hpp"
+
+namespace muitare::explore {
+
+class WorldModel {
+ public:
+  struct ZBin {
+    int iz = 0;          // floor(z / ground_bin_m)
+    float z_min = 0, z_max = 0;
+    uint32_t count = 0;
+  };
+  struct GroundLevel {
+    float z = 0;                 // surface height, metres in M
+    bool frontier = false;       // next to a column never observed at this height
+    bool near_obstacle = false;  // a neighbouring column has an obstacle within the clearance band
+  };
+  struct Column {
+    std::vector<ZBin> bins;             // sorted by iz
+    std::vector<GroundLevel> ground;    // sorted by z
+    float fill_z = 0;                   // ground assumed under a passing sensor (blind zone)
+    bool has_fill = false;
+    bool dirty = false;
+  };
+  struct SurfaceVoxel {
+    Eigen::Vector3f sum = Eigen::Vector3f::Zero();  // of the points, for the mean
+    float z_min = 0, z_max = 0;
+    uint32_t count = 0;
+    bool covered = false;
+    bool given_up = false;  // a viewpoint the agent stood at should have seen it, yet it is not covered
+    uint64_t cell = 0;      // subspace cell key
+    bool resolved() const { return covered || given_up; }
+    Eigen::Vector3f mean() const { return sum / static_cast<float>(count); }
+  };
+  struct CellCounts {
+    int surface = 0;     // surface voxels in the cell
+    int uncovered = 0;   // ... not yet covered
+    int frontiers = 0;   // ground frontiers in the cell
+    bool exhausted = false;  // a local planner found nothing it can cover here: explored from now on
+  };
+
+  explicit WorldModel(const ExploreConfig& config);
+
+  // Insert one scan. Returns the number of points dropped (not finite, out of range, out of key range).
+  size_t add_scan(const Eigen::Isometry3d& T_M_S, std::span<const Eigen::Vector3f> points_S);
+  // Apply pending changes: ground levels of touched columns, frontier flags around them, cell counts.
+  void update();
+
+  const Column* column(int ix, int iy) const;
+  const std::unordered_map<uint64_t, Column>& columns() const { return columns_; }
+  const std::vector<SurfaceVoxel>& voxels() const { return voxels_; }
+  const std::vector<uint32_t>* cell_voxels(uint64_t cell) const;
+  const std::unordered_map<uint64_t, CellCounts>& cells() const { return cells_; }
+  void mark_exhausted(uint64_t cell);
+  // The planner's visibility model said an agent's current position sees these, yet they stay uncovered
+  // (occluded in reality, or never observable): stop planning for them, so that no agent waits for them.
+  void give_up_voxel(uint32_t id);
+  void give_up_frontier(uint64_t frontier_key);
+  bool frontier_given_up(uint64_t frontier_key) const { return given_up_frontiers_.count(frontier_key) != 0; }
+  uint64_t frontier_key(int ix, int iy, float z) const;
+
+  // Whether a voxel is the ground surface of its column (ground does not occlude and is not an obstacle).
+  bool is_ground_voxel(const SurfaceVoxel& v) const;
+  // Whether a column has any observation in [z - below, z + above].
+  static bool observed_near(const Column* c, float z, float below, float above);
+
+  Index3 cell_index(const Eigen::Vector3d& p) const;
+  uint64_t cell_key(const Eigen::Vector3d& p) const { return pack_key(cell_index(p)); }
+  Eigen::Vector3d cell_center(const Index3& c) const;
+  size_t covered_voxels() const { return covered_count_; }
+  const ExploreConfig& config() const { return config_; }
+
+ private:
+  void insert_ground_point(int ix, int iy, float z);
+  void insert_surface_point(const Eigen::Vector3f& p, float range);
+  void recompute_ground(Column& c) const;
+  void recompute_flags(int ix, int iy, Column& c);
+  void mark_dirty(uint64_t key, Column& c);
+
+  ExploreConfig config_;
+  std::unordered_map<uint64_t, Column> columns_;
+  std::vector<uint64_t> dirty_;
+  std::vector<SurfaceVoxel> voxels_;
+  std::unordered_map<uint64_t, uint32_t> voxel_index_;
+  std::unordered_map<uint64_t, std::vector<uint32_t>> cell_voxels_;
+  std::unordered_map<uint64_t, CellCounts> cells_;
+  std::unordered_set<uint64_t> given_up_frontiers_;
+  size_t covered_count_ = 0;
+};
+
+}  // namespace muitare::explore
