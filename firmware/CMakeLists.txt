@@ -16,3 +16,10 @@ foreach(lib muitare_protocol muitare_shared_protocol)
     target_link_libraries(muitare_firmware PUBLIC ${lib})
   endif()
 endforeach()
+
+# Golden vectors: the same deterministic scenario runs here and in the Cortex-M4 image.
+add_library(muitare_firmware_golden STATIC golden/golden_scenario.cpp)
+muitare_embedded(muitare_firmware_golden)
+target_link_libraries(muitare_firmware_golden PUBLIC muitare_firmware)
+add_executable(fw-golden golden/golden_main.cpp)
+target_link_libraries(fw-golden PRIVATE muitare_firmware_golden)

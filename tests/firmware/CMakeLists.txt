@@ -13,3 +13,6 @@ muitare_embedded(test_fw_core)
 muitare_test(test_fw_agent
   SOURCES core/agent_test.cpp support/malloc_counter.cpp
   LIBS muitare_firmware muitare_protocol)
+
+# Golden vectors on the host and (when the ARM toolchain and QEMU are there) on the Cortex-M4 image.
+muitare_test(test_fw_golden SOURCES golden_test.cpp LIBS muitare_firmware_golden muitare_protocol TIMEOUT 900)

@@ -64,11 +64,12 @@ class VoxelDownsampler {
   float leaf_m_ = 0.2f;
   float inv_leaf_ = 5.0f;
   float min_r2_ = 0, max_r2_ = 0;
+  float self_r2_ = 0;  // squared distance of the self box's farthest corner
   size_t budget_ = config::kMaxKeyframePoints;
   uint8_t level_ = 0;
   size_t count_ = 0;
   Voxel voxels_[config::kMaxKeyframePoints];
-  uint16_t index_[config::kVoxelIndexSlots];  // voxel index + 1; 0 = empty slot
+  alignas(4) uint16_t index_[config::kVoxelIndexSlots];  // voxel index + 1; 0 = empty slot
 };
 
 }  // namespace muitare::firmware

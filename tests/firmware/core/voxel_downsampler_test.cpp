@@ -40,13 +40,15 @@ RefResult reference(const ScanFilterConfig& c, const std::vector<LidarPoint>& pt
     std::map<std::tuple<long, long, long>, std::array<double, 4>> grid;
     RefResult r;
     r.level = level;
-    const double scale = std::ldexp(1.0, -level);
+    // Grid definition (voxel_downsampler.cpp): cell = trunc(p / leaf + 1024) - 1024, in float.
+    const auto cell = [&](float v) {
+      const long c = static_cast<long>(std::floor(static_cast<double>(v * inv + 1024.0f))) - 1024;
+      return c >> level;  // floor division by 2^level
+    };
     for (const LidarPoint& p : pts) {
       if (!ref_keep(c, p)) continue;
       ++r.kept;
-      const auto key = std::make_tuple(static_cast<long>(std::floor(static_cast<double>(p.x * inv) * scale)),
-                                       static_cast<long>(std::floor(static_cast<double>(p.y * inv) * scale)),
-                                       static_cast<long>(std::floor(static_cast<double>(p.z * inv) * scale)));
+      const auto key = std::make_tuple(cell(p.x), cell(p.y), cell(p.z));
       auto& a = grid[key];
       a[0] += p.x;
       a[1] += p.y;
