@@ -23,3 +23,8 @@ muitare_embedded(muitare_firmware_golden)
 target_link_libraries(muitare_firmware_golden PUBLIC muitare_firmware)
 add_executable(fw-golden golden/golden_main.cpp)
 target_link_libraries(fw-golden PRIVATE muitare_firmware_golden)
+
+# bench-fw: host figures, then the MCU ones through firmware/mcu/run.
+add_executable(bench-fw bench/bench_fw.cpp)
+target_link_libraries(bench-fw PRIVATE muitare_firmware muitare_protocol)
+target_compile_definitions(bench-fw PRIVATE MUITARE_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
