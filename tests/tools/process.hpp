@@ -24,7 +24,18 @@ inline std::string env_or(const char* name, const char* fallback) {
   const char* v = std::getenv(name);
   return v != nullptr && v[0] != '\0' ? v : fallback;
 }
-inline std::string build_dir() { return env_or("MUITARE_BUILD_DIR", "build"); }
+// The tools sit beside this test program in BUILD/bin, so the build tree is found from /proc/self/exe
+// (MUITARE_BUILD_DIR, when set, wins).
+inline std::string build_dir() {
+  const char* v = std::getenv("MUITARE_BUILD_DIR");
+  if (v != nullptr && v[0] != '\0') return v;
+  char exe[4096];
+  const ssize_t n = ::readlink("/proc/self/exe", exe, sizeof(exe) - 1);
+  if (n <= 0) return "build";
+  std::string path(exe, static_cast<size_t>(n));
+  path = path.substr(0, path.find_last_of('/'));  // BUILD/bin
+  return path.substr(0, path.find_last_of('/'));  // BUILD
+}
 inline std::string source_dir() { return env_or("MUITARE_SOURCE_DIR", "."); }
 inline std::string tool(const char* name) { return build_dir() + "/bin/" + name; }
 
