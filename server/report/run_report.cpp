@@ -13,11 +13,11 @@ nlohmann::json optional_json(const std::optional<double>& v) {
   return v ? nlohmann::json(*v) : nlohmann::json(nullptr);
 }
 
-nlohmann::json timing_json(const TimingSummary& s) {
+}  // namespace
+
+nlohmann::json to_json(const TimingSummary& s) {
   return {{"median", s.median}, {"p99", s.p99}, {"max", s.max}, {"mean", s.mean}, {"count", s.count}};
 }
-
-}  // namespace
 
 nlohmann::json to_json(const RunReport& r) {
   nlohmann::json merges = nlohmann::json::array();
@@ -46,8 +46,8 @@ nlohmann::json to_json(const RunReport& r) {
       {"wrong_merges", r.wrong_merges},
       {"bandwidth_kBps_per_agent", r.bandwidth_kBps_per_agent},
       {"bus_load_pct", r.bus_load_pct},
-      {"plan_local_ms", timing_json(r.plan_local_ms)},
-      {"plan_global_ms", timing_json(r.plan_global_ms)},
+      {"plan_local_ms", to_json(r.plan_local_ms)},
+      {"plan_global_ms", to_json(r.plan_global_ms)},
       {"distance_per_agent_m", r.distance_per_agent_m},
       {"verification_distance_m", r.verification_distance_m},
       {"end_reason", r.end_reason},

@@ -56,6 +56,7 @@ struct RunReport {
 };
 
 nlohmann::json to_json(const RunReport& report);
+nlohmann::json to_json(const TimingSummary& timing);  // median, p99, max, mean, count
 
 // Writes summary.json, timeline.csv and explored_volume.png into `dir` (created if needed).
 // Returns the problems it met (empty when everything was written).

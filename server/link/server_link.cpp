@@ -1,0 +1,128 @@
+#include "server/link/server_link.hpp"
+
+#include <vector>
+
+#include "shared/protocol/keyframe_codec.hpp"
+#include "shared/protocol/payload_kind.hpp"
+
+namespace muitare::server {
+
+namespace proto = muitare::protocol;
+
+ServerLink::ServerLink(can::Port& port, const LinkConfig& config)
+    : port_(port),
+      config_(config),
+      endpoint_(std::make_unique<proto::isotp::Endpoint<proto::kMaxAgents, 16384, proto::kMaxPathBytes>>(
+          proto::kServerNode, config.isotp)),
+      registry_(config.agent_timeout_s),
+      assembler_(config.keyframe_timeout_s) {}
+
+void ServerLink::poll(TimeUs now) {
+  const double now_s = static_cast<double>(now) * 1e-6;
+  can::Frame f;
+  TimeUs stamp = 0;
+  while (port_.receive(f, &stamp) == can::ReceiveResult::kFrame) handle_frame(f, now);
+
+  endpoint_->step(now, port_);
+  proto::isotp::RxMessage msg;
+  while (endpoint_->next_message(msg)) {
+    if (proto::is_agent(msg.peer)) handle_payload(msg.peer, msg.data, msg.size, now_s);
+    else ++counters_.unknown_sender;
+    endpoint_->release(msg.peer);
+  }
+  proto::isotp::Event ev;
+  while (endpoint_->poll_event(ev))
+    if (ev.result != proto::isotp::NResult::kOk) ++counters_.isotp_failures;
+
+  // Paths wait until the agent's previous transfer is done; only the newest waiting one is kept.
+  for (auto it = pending_paths_.begin(); it != pending_paths_.end();) {
+    if (endpoint_->tx_busy(it->first)) {
+      ++it;
+      continue;
+    }
+    std::vector<uint8_t> bytes(proto::kMaxPathBytes);
+    auto n = proto::encode_path(it->second, bytes.data(), bytes.size());
+    if (n.ok() && endpoint_->send(it->first, bytes.data(), *n, now) == Status::kOk) ++counters_.paths_sent;
+    else ++counters_.isotp_failures;
+    it = pending_paths_.erase(it);
+  }
+  endpoint_->step(now, port_);
+
+  registry_.update(now_s);
+  for (auto& k : assembler_.take_ready(now_s)) keyframes_.push_back(std::move(k));
+}
+
+void ServerLink::handle_frame(const can::Frame& f, TimeUs now) {
+  ++counters_.frames_in;
+  proto::CanId id;
+  if (proto::decode_id(f, id) != Status::kOk) {
+    ++counters_.frames_foreign;
+    return;
+  }
+  if (id.type == proto::MsgType::kIsoTpPhysical) {
+    if (!endpoint_->on_frame(f, now)) ++counters_.frames_foreign;
+    return;
+  }
+  if (id.dst != proto::kServerNode && id.dst != proto::kBroadcast) {
+    ++counters_.frames_foreign;  // agent <-> drive traffic and the like
+    return;
+  }
+  const double now_s = static_cast<double>(now) * 1e-6;
+  switch (id.type) {
+    case proto::MsgType::kHeartbeat: {
+      proto::Heartbeat hb;
+      if (!proto::is_agent(id.src)) ++counters_.unknown_sender;
+      else if (proto::decode(f, hb) != Status::kOk) ++counters_.decode_errors;
+      else registry_.on_heartbeat(id.src, hb, now_s);
+      break;
+    }
+    case proto::MsgType::kOdometryPose: {
+      proto::OdometryPose pose;
+      if (!proto::is_agent(id.src)) ++counters_.unknown_sender;
+      else if (proto::decode(f, pose) != Status::kOk) ++counters_.decode_errors;
+      else registry_.on_pose(id.src, pose, now_s);
+      break;
+    }
+    case proto::MsgType::kAck: {
+      proto::Ack ack;
+      if (proto::decode(f, ack) != Status::kOk) ++counters_.decode_errors;
+      else ++counters_.acks_received;
+      break;
+    }
+    default:
+      ++counters_.frames_foreign;
+  }
+}
+
+void ServerLink::handle_payload(AgentId agent, const uint8_t* data, size_t len, double now_s) {
+  proto::PayloadKind kind;
+  if (!proto::peek_payload_kind(data, len, &kind) || kind != proto::PayloadKind::kKeyframeChunk) {
+    ++counters_.decode_errors;
+    return;
+  }
+  proto::KeyframeChunkView view;
+  if (proto::decode_keyframe_chunk(data, len, view) != Status::kOk || view.header.agent != agent) {
+    ++counters_.decode_errors;
+    return;
+  }
+  assembler_.add(view, now_s);
+}
+
+void ServerLink::send_path(AgentId agent, proto::Path path) {
+  path.agent = agent;
+  path.sequence = ++path_sequence_[agent];
+  if (pending_paths_.count(agent)) ++counters_.paths_replaced;
+  pending_paths_[agent] = path;
+}
+
+void ServerLink::send_command(AgentId agent, proto::Command command, TimeUs now) {
+  proto::ControlCommand c;
+  c.command = command;
+  const auto* rec = registry_.find(agent);
+  c.session = rec ? rec->session : 0;
+  c.seq = ++command_seq_;
+  can::Frame f = proto::encode(c, proto::kServerNode, agent);
+  if (port_.send(f, now) == can::SendResult::kSent) ++counters_.commands_sent;
+}
+
+}  // namespace muitare::server

@@ -1,0 +1,40 @@
+// Everything a simulation run is made of: the scenario (world, robots, seed), the strategy under test,
+// the bus, the firmware budget, faults to inject and where the report goes. One struct, every default.
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "server/app/strategy.hpp"
+#include "shared/bus/mem/fault_model.hpp"
+#include "sim/scenario_config.hpp"
+
+namespace muitare::sim {
+
+struct RebootFault {
+  int robot = 0;       // 0-based robot index
+  double time_s = 0;   // simulated time of the reboot (new session, new odometry origin)
+};
+
+struct RunOptions {
+  ScenarioConfig scenario;
+  server::Strategy strategy = server::Strategy::kMuiTare;
+  bool oracle_merge = false;        // the server gets the true T_W_Ai (upper bound, integration tests)
+  std::string out_dir = "runs";     // the run writes out_dir/<name>/
+  std::string name;                 // default: <world>-<strategy>-<N>-s<seed>
+  double time_cap_s = 1800;         // simulated time after which the run ends unfinished
+  double no_progress_limit_s = 300; // ... or after this long without explored-volume growth
+  double linger_after_complete_s = 60;  // time given to agents to return once exploration is complete
+  bool classic_can = false;         // classic CAN (8-byte frames, 1 Mbit/s) instead of CAN FD 1/5 Mbit/s
+  double nominal_bitrate = 1e6;
+  double data_bitrate = 5e6;
+  uint32_t bandwidth_bytes_per_s = 40000;  // firmware keyframe budget per agent (token bucket)
+  bus::FaultConfig faults;
+  std::vector<RebootFault> reboots;
+  bool progress = true;             // progress bar on stderr when it is a terminal
+  bool write_candump = false;       // keep the CAN traffic as a candump log (large)
+  bool write_map = true;            // map.ply / map.pcd
+};
+
+}  // namespace muitare::sim

@@ -1,0 +1,392 @@
+#include "sim/runner/sim_run.hpp"
+
+#include <unistd.h>
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <map>
+#include <sstream>
+#include <stdexcept>
+
+#include "firmware/core/agent.hpp"
+#include "server/app/server.hpp"
+#include "server/report/cloud_io.hpp"
+#include "server/report/gnuplot.hpp"
+#include "shared/bus/mem/mem_bus.hpp"
+#include "sim/simulation.hpp"
+
+namespace muitare::sim {
+namespace {
+
+// The firmware's drive port in simulation: the command goes straight to the vehicle model.
+class SimDrive final : public firmware::Drive {
+ public:
+  SimDrive(Simulation& sim, int robot) : sim_(sim), robot_(robot) {}
+  void command(float forward_mps, float yaw_rate_rps) override {
+    sim_.set_velocity_command(robot_, forward_mps, yaw_rate_rps);
+  }
+
+ private:
+  Simulation& sim_;
+  int robot_;
+};
+
+// Task timing in nanoseconds of the host's steady clock (reported, never fed back into the run).
+class SteadyTicks final : public firmware::TickSource {
+ public:
+  uint32_t now_ticks() override {
+    return static_cast<uint32_t>(std::chrono::duration_cast<std::chrono::nanoseconds>(
+                                     std::chrono::steady_clock::now().time_since_epoch())
+                                     .count());
+  }
+};
+
+// Merges further off than this are counted as wrong (a different place, e.g. one floor off).
+constexpr double kWrongMergeTranslationM = 1.5;
+constexpr double kWrongMergeRotationDeg = 5.0;
+
+std::string default_name(const RunOptions& o) {
+  std::string world = o.scenario.world;
+  for (char& c : world)
+    if (c == '/' || c == ':' || c == ' ') c = '_';
+  return world + "-" + server::to_string(o.strategy) + (o.oracle_merge ? "-oracle" : "") + "-" +
+         std::to_string(o.scenario.robots) + "-s" + std::to_string(o.scenario.seed);
+}
+
+}  // namespace
+
+struct SimRun::Impl {
+  struct Robot {
+    std::unique_ptr<bus::MemPort> port;
+    std::unique_ptr<SimDrive> drive;
+    std::unique_ptr<firmware::Agent> agent;
+    firmware::AgentConfig config;
+    uint16_t session = 1;
+    Eigen::Isometry3d T_A0_Acur = Eigen::Isometry3d::Identity();  // reboots move the odometry origin
+    std::vector<double> reboot_times;
+  };
+
+  RunOptions options;
+  std::unique_ptr<Simulation> sim;
+  std::unique_ptr<bus::MemBus> bus;
+  std::unique_ptr<bus::MemPort> server_port;
+  std::unique_ptr<server::Server> server;
+  std::vector<Robot> robots;
+  std::map<std::pair<int, uint32_t>, Eigen::Isometry3d> T_W_segment;  // (node, session) -> true T_W_A
+  SteadyTicks ticks;
+  std::chrono::steady_clock::time_point wall_start = std::chrono::steady_clock::now();
+  std::vector<server::TimelineRow> timeline;
+  double next_sample_s = 0;
+  double best_explored = 0;
+  double last_progress_s = 0;
+  std::string end_reason;
+  std::vector<std::pair<double, Eigen::Vector3d>> merge_marks;  // time, world position, for the picture
+  size_t merges_seen = 0;
+
+  explicit Impl(const RunOptions& o) : options(o) {
+    if (options.scenario.robots < 1) throw std::invalid_argument("--agents must be at least 1");
+    if (options.scenario.robots > protocol::kMaxAgents)
+      throw std::invalid_argument("--agents must be at most " + std::to_string(protocol::kMaxAgents) +
+                                  " (CAN node ids 1.." + std::to_string(protocol::kMaxAgents) + ")");
+    if (!(options.time_cap_s > 0)) throw std::invalid_argument("time cap must be positive");
+    if (options.bandwidth_bytes_per_s < 1000) throw std::invalid_argument("bandwidth budget must be >= 1000 B/s");
+    if (options.name.empty()) options.name = default_name(options);
+    sim = std::make_unique<Simulation>(options.scenario);
+
+    bus::MemBusConfig bc;
+    bc.fd_enabled = !options.classic_can;
+    bc.rates.nominal_bps = static_cast<uint32_t>(options.nominal_bitrate);
+    bc.rates.data_bps = static_cast<uint32_t>(options.classic_can ? options.nominal_bitrate : options.data_bitrate);
+    bc.faults = options.faults;
+    bus = std::make_unique<bus::MemBus>(bc);
+
+    server::ServerConfig sc;
+    sc.strategy = options.strategy;
+    sc.oracle_merge = options.oracle_merge;
+    sc.link.isotp.tx_dl = options.classic_can ? 8 : 64;
+    sc.explore.seed = options.scenario.seed;
+    server_port = bus->attach();
+    server = std::make_unique<server::Server>(sc, *server_port);
+
+    const Pose3f T_base_sensor = sim->T_base_sensor();
+    robots.resize(static_cast<size_t>(sim->robot_count()));
+    for (size_t i = 0; i < robots.size(); ++i) {
+      Robot& r = robots[i];
+      r.port = bus->attach();
+      r.drive = std::make_unique<SimDrive>(*sim, static_cast<int>(i));
+      r.agent = std::make_unique<firmware::Agent>(*r.port, *r.drive, &ticks);
+      r.config.node_id = static_cast<uint8_t>(i + 1);
+      r.config.session = r.session;
+      r.config.T_base_sensor = T_base_sensor;
+      r.config.watchdog_us = 3'000'000;
+      r.config.link.can_fd = !options.classic_can;
+      r.config.link.bandwidth_bytes_per_s = options.bandwidth_bytes_per_s;
+      if (r.agent->init(r.config, 0) != Status::kOk) throw std::invalid_argument("firmware configuration rejected");
+      for (const auto& f : options.reboots)
+        if (f.robot == static_cast<int>(i)) r.reboot_times.push_back(f.time_s);
+      register_segment(i);
+    }
+  }
+
+  void register_segment(size_t i) {
+    Robot& r = robots[i];
+    const Eigen::Isometry3d T_W_A = sim->T_W_Ai(static_cast<int>(i)) * r.T_A0_Acur;
+    T_W_segment[{static_cast<int>(i + 1), r.session}] = T_W_A;
+    if (options.oracle_merge) server->set_oracle(static_cast<uint8_t>(i + 1), r.session, T_W_A);
+  }
+
+  // A reboot: the firmware restarts with a new session and its odometry origin moves to where it is.
+  void reboot(size_t i, TimeUs now) {
+    Robot& r = robots[i];
+    r.T_A0_Acur = sim->odometry_T_Ai_base(static_cast<int>(i));
+    ++r.session;
+    r.config.session = r.session;
+    r.agent = std::make_unique<firmware::Agent>(*r.port, *r.drive, &ticks);
+    r.agent->init(r.config, now);
+    sim->set_velocity_command(static_cast<int>(i), 0, 0);
+    register_segment(i);
+  }
+
+  Pose3f odometry_now(size_t i, const Pose3f& T_A0_base) const {
+    if (robots[i].session == 1) return T_A0_base;
+    return to_pose3f(robots[i].T_A0_Acur.inverse() * to_isometry(T_A0_base));
+  }
+
+  void step() {
+    sim->step();
+    const TimeUs now = sim->sim_time_us();
+    const double t = sim->sim_time();
+    for (size_t i = 0; i < robots.size(); ++i) {
+      Robot& r = robots[i];
+      for (auto it = r.reboot_times.begin(); it != r.reboot_times.end();) {
+        if (t >= *it) {
+          reboot(i, now);
+          it = r.reboot_times.erase(it);
+        } else {
+          ++it;
+        }
+      }
+      for (const LidarChunk& c : sim->take_lidar(static_cast<int>(i))) {
+        r.agent->on_odometry(odometry_now(i, c.T_Ai_base), c.stamp_us);
+        r.agent->on_scan_chunk(c.points.data(), c.points.size(), c.stamp_us);
+        if (c.ends_scan) r.agent->on_end_of_scan(c.stamp_us);
+      }
+      r.agent->on_odometry(odometry_now(i, sim->odometry(static_cast<int>(i))), now);
+    }
+    bus->advance_to(now);
+    for (auto& r : robots) r.agent->step(now);
+    server->step(now);
+
+    const auto& merges = server->merges();
+    for (; merges_seen < merges.size(); ++merges_seen) {
+      const int robot = merges[merges_seen].a.agent - 1;
+      if (robot >= 0 && robot < static_cast<int>(robots.size()))
+        merge_marks.emplace_back(t, sim->T_W_base(robot).translation());
+    }
+    const double explored = sim->explored_volume_m3();
+    if (explored > best_explored + 1.0) {
+      best_explored = explored;
+      last_progress_s = t;
+    }
+    if (t >= next_sample_s) {
+      next_sample_s += 1.0;
+      server::TimelineRow row;
+      row.t_s = t;
+      row.explored_m3 = explored;
+      row.merges = static_cast<int>(merges.size());
+      row.submaps = server->submap_count();
+      row.bus_load_pct = bus->load_percent_window();
+      row.keyframes = static_cast<double>(server->stats().keyframes);
+      timeline.push_back(row);
+    }
+  }
+
+  bool finished() {
+    const double t = sim->sim_time();
+    if (!end_reason.empty()) return true;
+    if (server->all_agents_done()) end_reason = "complete";
+    else if (auto c = server->exploration_complete_time_s(); c && t - *c > options.linger_after_complete_s)
+      end_reason = "complete (agents still returning)";
+    else if (t >= options.time_cap_s) end_reason = "time cap";
+    else if (t - last_progress_s > options.no_progress_limit_s) end_reason = "no progress";
+    return !end_reason.empty();
+  }
+
+  nlohmann::json firmware_json(const Robot& r) const {
+    const auto& c = r.agent->counters();
+    auto task = [&](firmware::TaskId id) {
+      const auto& s = r.agent->task_stats(id);
+      return nlohmann::json{{"count", s.count},
+                            {"max_us", s.max_ticks / 1000.0},
+                            {"p99_us", s.p99_ticks() / 1000.0},
+                            {"overruns", s.overruns},
+                            {"late", s.late}};
+    };
+    return {{"node", r.config.node_id},
+            {"session", r.session},
+            {"keyframes_made", c.keyframe.made},
+            {"keyframes_sent", c.keyframe.sent},
+            {"keyframes_dropped_stale", c.keyframe.dropped_stale},
+            {"keyframes_dropped_queue_full", c.keyframe.dropped_queue_full},
+            {"keyframe_bytes_sent", c.keyframe.bytes_sent},
+            {"paths_accepted", c.follower.paths_accepted},
+            {"paths_rejected_malformed", c.follower.paths_rejected_malformed},
+            {"paths_rejected_stale", c.follower.paths_rejected_stale},
+            {"watchdog_stops", c.follower.watchdog_stops},
+            {"scan_points_in", c.scan.points_in},
+            {"scan_points_accepted", c.scan.accepted},
+            {"tasks",
+             {{"link", task(firmware::TaskId::kLink)},
+              {"control", task(firmware::TaskId::kControl)},
+              {"keyframe", task(firmware::TaskId::kKeyframe)}}}};
+  }
+
+  std::vector<std::string> write_trajectories(const std::string& dir) const {
+    std::ostringstream data;
+    for (size_t i = 0; i < robots.size(); ++i) {
+      for (const auto& p : sim->trajectory(static_cast<int>(i))) data << p.x() << ' ' << p.y() << '\n';
+      data << "\n\n";
+    }
+    for (const auto& [t, p] : merge_marks) data << p.x() << ' ' << p.y() << ' ' << t << '\n';
+    data << "\n\n";
+    const std::string dat = dir + "/trajectories.dat";
+    {
+      std::FILE* f = std::fopen(dat.c_str(), "w");
+      if (!f) return {"cannot write " + dat};
+      std::fputs(data.str().c_str(), f);
+      std::fclose(f);
+    }
+    std::ostringstream gp;
+    gp << "set terminal pngcairo size 900,900 noenhanced\nset output " << server::gnuplot_quote(dir + "/trajectories.png")
+       << "\nset size ratio -1\nset grid\nset key outside bottom center horizontal\n"
+       << "set xlabel 'x [m] (world)'\nset ylabel 'y [m] (world)'\nset title "
+       << server::gnuplot_quote(options.scenario.world + ": true trajectories and merge events") << "\nplot ";
+    for (size_t i = 0; i < robots.size(); ++i)
+      gp << server::gnuplot_quote(dat) << " index " << i << " with lines lw 2 title 'agent " << (i + 1) << "', ";
+    gp << server::gnuplot_quote(dat) << " index " << robots.size()
+       << " with points pt 7 ps 2 lc rgb 'black' title 'merge'\n";
+    std::vector<std::string> problems;
+    if (merge_marks.empty()) {
+      // gnuplot refuses an empty data block: plot the paths only.
+      std::string s = gp.str();
+      s = s.substr(0, s.rfind(", " + server::gnuplot_quote(dat) + " index " + std::to_string(robots.size()))) + "\n";
+      if (auto e = server::run_gnuplot(s); !e.empty()) problems.push_back("trajectories.png: " + e);
+    } else if (auto e = server::run_gnuplot(gp.str()); !e.empty()) {
+      problems.push_back("trajectories.png: " + e);
+    }
+    return problems;
+  }
+
+  RunOutcome finish(bool write) {
+    RunOutcome out;
+    server::RunReport& rep = out.report;
+    rep.strategy = std::string(server::to_string(options.strategy)) + (options.oracle_merge ? "+oracle" : "");
+    rep.world = options.scenario.world;
+    rep.agents = static_cast<int>(robots.size());
+    rep.seed = options.scenario.seed;
+    rep.sim_time_s = sim->sim_time();
+    rep.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
+    rep.exploration_time_s = server->exploration_complete_time_s();
+    rep.explored_volume_m3 = sim->explored_volume_m3();
+    rep.explorable_volume_m3 = sim->explorable_volume_m3();
+    rep.end_reason = end_reason.empty() ? "stopped" : end_reason;
+    for (const auto& m : server->merges()) {
+      server::MergeRecord rec;
+      rec.agents = {m.a.agent, m.b.agent};
+      rec.time_s = m.time_s;
+      rec.verification_distance_m = m.verification_distance_m;
+      auto ta = T_W_segment.find({m.a.agent, m.a.session});
+      auto tb = T_W_segment.find({m.b.agent, m.b.session});
+      if (ta != T_W_segment.end() && tb != T_W_segment.end()) {
+        const Eigen::Isometry3d T_true = ta->second.inverse() * tb->second;
+        const Eigen::Isometry3d E = T_true.inverse() * m.T_Aa_Ab;
+        rec.trans_err_m = E.translation().norm();
+        rec.rot_err_deg = Eigen::AngleAxisd(E.rotation()).angle() * 180.0 / M_PI;
+        rec.wrong = *rec.trans_err_m > kWrongMergeTranslationM || *rec.rot_err_deg > kWrongMergeRotationDeg;
+      }
+      if (rec.wrong) ++rep.wrong_merges;
+      rep.merges.push_back(rec);
+    }
+    const double secs = std::max(1e-9, rep.sim_time_s);
+    for (const auto& r : robots) {
+      rep.bandwidth_kBps_per_agent.push_back(static_cast<double>(r.port->stats().tx_payload_bytes) / secs / 1000.0);
+      rep.firmware.push_back(firmware_json(r));
+    }
+    for (int i = 0; i < sim->robot_count(); ++i) rep.distance_per_agent_m.push_back(sim->robot_metrics(i).distance_m);
+    rep.bus_load_pct = bus->load_percent_total();
+    rep.plan_local_ms = server::summarize(server->stats().plan_local_ms);
+    rep.plan_global_ms = server::summarize(server->stats().plan_global_ms);
+    rep.verification_distance_m = server->verification_distance_m();
+    rep.timeline = timeline;
+    const auto& faults = bus->faults();
+    const auto& link = server->link().counters();
+    rep.extra = {{"oracle_merge", options.oracle_merge},
+                 {"can", options.classic_can ? "classic" : "fd"},
+                 {"bandwidth_budget_Bps_per_agent", options.bandwidth_bytes_per_s},
+                 {"keyframes_received", server->stats().keyframes},
+                 {"keyframes_rejected", server->stats().keyframes_rejected},
+                 {"paths_sent", link.paths_sent},
+                 {"link_decode_errors", link.decode_errors},
+                 {"isotp_failures", link.isotp_failures},
+                 {"merge_ms", server::to_json(server::summarize(server->stats().merge_ms))},
+                 {"faults_injected",
+                  {{"lost", faults.lost},
+                   {"duplicated", faults.duplicated},
+                   {"reordered", faults.reordered},
+                   {"bus_off_periods", faults.bus_off_periods},
+                   {"reboots", options.reboots.size()}}}};
+    nlohmann::json robots_json = nlohmann::json::array();
+    for (int i = 0; i < sim->robot_count(); ++i) {
+      const auto m = sim->robot_metrics(i);
+      robots_json.push_back({{"collisions", m.collisions}, {"stuck_time_s", m.stuck_time_s}});
+    }
+    rep.extra["robots"] = robots_json;
+
+    if (!write) return out;
+    out.dir = options.out_dir + "/" + options.name;
+    out.problems = server::write_run_report(out.dir, rep);
+    if (!out.problems.empty() && out.problems.front().rfind("cannot create", 0) == 0) return out;
+    for (auto& p : write_trajectories(out.dir)) out.problems.push_back(p);
+    if (options.write_map) {
+      std::vector<server::ColouredPoint> cloud;
+      for (const auto& mp : server->largest_submap_points(0.2)) {
+        server::ColouredPoint c;
+        c.p = mp.p;
+        server::palette_colour(mp.segment.agent - 1u, c.r, c.g, c.b);
+        cloud.push_back(c);
+      }
+      if (auto e = server::write_ply(out.dir + "/map.ply", cloud); !e.empty()) out.problems.push_back(e);
+      if (auto e = server::write_pcd(out.dir + "/map.pcd", cloud); !e.empty()) out.problems.push_back(e);
+    }
+    return out;
+  }
+};
+
+SimRun::SimRun(const RunOptions& options) : impl_(std::make_unique<Impl>(options)) {}
+SimRun::~SimRun() = default;
+void SimRun::step() { impl_->step(); }
+bool SimRun::finished() const { return impl_->finished(); }
+double SimRun::sim_time_s() const { return impl_->sim->sim_time(); }
+double SimRun::explored_m3() const { return impl_->sim->explored_volume_m3(); }
+int SimRun::merges() const { return static_cast<int>(impl_->server->merges().size()); }
+RunOutcome SimRun::finish() { return impl_->finish(true); }
+
+RunOutcome run_simulation(const RunOptions& options) {
+  SimRun run(options);
+  const bool bar = options.progress && isatty(STDERR_FILENO);
+  double next_bar = 0;
+  while (!run.finished()) {
+    run.step();
+    if (bar && run.sim_time_s() >= next_bar) {
+      next_bar += 5.0;
+      std::fprintf(stderr, "\r  t=%6.0f s  explored %8.0f m3  merges %d   ", run.sim_time_s(), run.explored_m3(),
+                   run.merges());
+      std::fflush(stderr);
+    }
+  }
+  if (bar) std::fprintf(stderr, "\n");
+  return run.finish();
+}
+
+}  // namespace muitare::sim
