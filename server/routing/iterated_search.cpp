@@ -37,7 +37,12 @@ SearchOutcome iterated_search(const SearchContext& ctx, const std::vector<int>& 
   auto score = [&](const RouteSet& rs) { return rs.max_length() + weight * rs.total_length(); };
   double current_score = score(current);
   const double mean_arc = current.total_length() / std::max<size_t>(1, ctx.customers.size());
-  const double t0 = params.start_temperature * mean_arc;
+  // A warm start is already a good plan: anneal from a cooler start so the search refines it instead of
+  // walking away from it early.
+  size_t warm_customers = 0;
+  for (const auto& r : initial) warm_customers += r.size();
+  const bool warm = warm_customers * 2 > ctx.customers.size();
+  const double t0 = (warm ? params.warm_start_temperature : params.start_temperature) * mean_arc;
   const double cooling = params.end_temperature / params.start_temperature;
   const double total_ms = std::max(1, budget.time_limit_ms);
 

@@ -16,6 +16,7 @@ struct SearchParams {
   int granularity = 10;
   double start_temperature = 0.3;   // times the mean arc cost of the first solution
   double end_temperature = 0.005;   // times the mean arc cost of the first solution
+  double warm_start_temperature = 0.03;  // start temperature when most customers come from a warm start
   double total_weight = 0.05;       // weight of the total cost in the annealing criterion, per vehicle
 };
 

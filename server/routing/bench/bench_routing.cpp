@@ -6,6 +6,8 @@
 //   BENCH routing.explore.n<N>.k<K>.t<T>ms.gap <pct> %   (open paths from K distinct depots, slightly
 //         asymmetric costs, as the global planner uses it: gap of a T ms solve to a 2 s solve)
 //   BENCH routing.explore.n<N>.k<K>.t<T>ms.ms <ms> ms    (median wall time of that solve)
+//   BENCH routing.replan.n120.k3.t15ms.{cold,warm}.gap <pct> %  (replanning after 5 of 120 cells changed:
+//         15 ms from scratch vs 15 ms warm-started from the previous plan, gap to a 2 s solve)
 // Data: --data DIR or $MUITARE_REFERENCE_DATA (DIR/mtsp/best-known-minmax.csv and DIR/mtsp/instances).
 #include <algorithm>
 #include <cmath>
@@ -41,6 +43,49 @@ bool read_file(const std::string& path, std::string& out) {
 // A benchmark name is run when it and the MUITARE_BENCH_ONLY prefix agree on their common start.
 bool wanted(const std::string& only, const std::string& name) {
   return name.rfind(only, 0) == 0 || only.rfind(name, 0) == 0;
+}
+
+muitare::routing::Problem explore_like(int cells, int agents, uint64_t seed);
+
+// The global planner replans about once a second; between two calls a few cells get explored and a few
+// new ones appear. Model: 5 cells of the previous problem are replaced by new ones (same node ids).
+void replan_bench(const std::string& only) {
+  const std::string base = "routing.replan.n120.k3.t15ms";
+  if (!only.empty() && !wanted(only, base)) return;
+  const int instances = 5;
+  double cold_gap = 0, warm_gap = 0;
+  for (int i = 0; i < instances; ++i) {
+    auto before = explore_like(120, 3, 300 + i);
+    before.time_limit_ms = 1000;
+    const auto previous = muitare::routing::solve(before);
+    auto after = explore_like(120, 3, 300 + i);
+    const auto fresh = explore_like(120, 3, 900 + i);
+    const int n = after.num_nodes;
+    std::vector<char> replaced(n, 0);
+    for (int k = 0; k < 5; ++k) replaced[(k * 37 + i * 11) % 120] = 1;
+    for (int a = 0; a < n; ++a) {
+      for (int b = 0; b < n; ++b) {
+        if (replaced[a] || replaced[b]) after.cost[a * n + b] = fresh.cost[a * n + b];
+      }
+    }
+    auto reference = after;
+    reference.time_limit_ms = 2000;
+    const double ref = muitare::routing::solve(reference).minmax_cost;
+    auto cold = after;
+    cold.time_limit_ms = 15;
+    auto warm = cold;
+    for (const auto& route : previous.routes) {
+      warm.warm_start.emplace_back();
+      for (int u : route) {
+        if (!replaced[u]) warm.warm_start.back().push_back(u);
+      }
+    }
+    cold_gap += 100.0 * (muitare::routing::solve(cold).minmax_cost - ref) / ref;
+    warm_gap += 100.0 * (muitare::routing::solve(warm).minmax_cost - ref) / ref;
+  }
+  std::cout << "BENCH " << base << ".cold.gap " << cold_gap / instances << " %\n";
+  std::cout << "BENCH " << base << ".warm.gap " << warm_gap / instances << " %\n";
+  std::cout.flush();
 }
 
 // Cells of a 120 m x 80 m floor and K agents; travel costs Euclidean x (1 + up to 20% one-way detour),
@@ -129,6 +174,7 @@ int main(int argc, char** argv) {
   const std::string only = only_env ? only_env : "";
   if (!only.empty() && !wanted(only, "routing.")) return 0;
   explore_bench(only);
+  replan_bench(only);
   if (data.empty()) {
     std::cerr << "bench-routing: no data: pass --data DIR or set MUITARE_REFERENCE_DATA (expects DIR/mtsp)\n";
     return 0;
