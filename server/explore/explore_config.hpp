@@ -47,6 +47,8 @@ struct ExploreConfig {
   // --- Local planner -------------------------------------------------------------------------------------
   double local_horizon_half_xy_m = 15;  // local horizon: a box of 30 m x 30 m around the agent ...
   double local_horizon_half_z_m = 4;    // ... and +-4 m in height (one floor of the garage)
+  // Paths to the horizon's viewpoints may leave the horizon by this much (a ramp that starts outside it).
+  double local_path_margin_m = 10;
   double viewpoint_spacing_m = 2;       // candidate viewpoints on a grid of this spacing on reachable ground
   int min_viewpoint_gain = 3;           // stop adding viewpoints whose marginal gain is below this (weighted)
   int greedy_repetitions = 8;           // randomized greedy set cover, best of this many (TARE)

@@ -156,6 +156,7 @@ PlanResult SubmapPlanner::plan(double now_s, std::span<const AgentId> agent_ids,
   GlobalPlanRequest greq;
   greq.mode = mode;
   greq.seed = config_.seed;
+  greq.route_cells_in_horizon = mode == PlanMode::kCooperative;
   for (size_t i : active) {
     greq.agent_nodes.push_back(agent_node[i]);
     auto it = last_routes_.find(agent_ids[i]);
@@ -184,6 +185,13 @@ PlanResult SubmapPlanner::plan(double now_s, std::span<const AgentId> agent_ids,
     if (st.has_committed &&
         (nav.graph.pos[agent_node[i]] - st.committed).norm() <= static_cast<float>(config_.voxel_size_m))
       st.has_committed = false;  // reached
+    std::vector<uint64_t> allowed;
+    if (mode == PlanMode::kCooperative && active.size() > 1) {
+      allowed = gplan.cells[a];
+      allowed.insert(allowed.end(), gplan.unassigned_cells.begin(), gplan.unassigned_cells.end());
+      std::sort(allowed.begin(), allowed.end());
+      lreq.allowed_cells = &allowed;
+    }
     lreq.has_committed = st.has_committed;
     lreq.committed = st.committed;
     lplans[a] = local.plan(*world_, nav, lreq);

@@ -71,8 +71,9 @@ GlobalPlan GlobalPlanner::plan(const WorldModel& world, const NavGraph& nav, con
       in_horizon = std::abs(center.x() - a.x()) <= hxy && std::abs(center.y() - a.y()) <= hxy &&
                    std::abs(center.z() - a.z()) <= hz + 0.5 * cfg.cell_size_z_m;
     }
-    if (in_horizon) {
+    if (in_horizon && !req.route_cells_in_horizon) {
       ++out.local_cells;
+      out.unassigned_cells.push_back(key);
       continue;
     }
     int best = -1;
@@ -104,6 +105,7 @@ GlobalPlan GlobalPlanner::plan(const WorldModel& world, const NavGraph& nav, con
     }
     if (best < 0) {
       ++out.unreachable_cells;
+      out.unassigned_cells.push_back(key);
       continue;
     }
     cells.push_back(key);

@@ -21,6 +21,9 @@ struct GlobalPlanRequest {
   PlanMode mode = PlanMode::kCooperative;
   uint64_t seed = 1;
   std::vector<std::vector<uint64_t>> warm_start;  // previous cell keys per agent (optional, same order)
+  // Route also the cells inside a local horizon (cooperative mode: the routing divides all the work, and each
+  // local planner keeps to its cells). Otherwise (TARE) cells inside a horizon are left to the local planner.
+  bool route_cells_in_horizon = false;
 };
 
 struct GlobalPlan {
@@ -29,6 +32,7 @@ struct GlobalPlan {
                                               // from the agent through its cells' anchors
   std::vector<double> cost;                   // per agent: roadmap length of its route
   int routed_cells = 0;       // exploring cells handed to the routing
+  std::vector<uint64_t> unassigned_cells;  // exploring cells not given to any agent (sorted)
   int local_cells = 0;        // exploring cells left to the local planners (inside a horizon)
   int unreachable_cells = 0;  // exploring cells no agent can reach
   std::string message;

@@ -37,9 +37,15 @@ LocalPlan LocalPlanner::plan(const WorldModel& world, const NavGraph& nav, const
                              static_cast<float>(cfg.local_horizon_half_z_m));
   const Eigen::Vector3f lo = agent - half, hi = agent + half;
 
-  // 1. Reachable ground in the horizon.
-  search_.run(g, req.agent_node, [&](int v) { return inside(g.pos[v], lo, hi); });
-  std::vector<int> reachable = search_.reached();
+  // 1. Reachable ground in the horizon (paths may use a margin around it).
+  const Eigen::Vector3f margin(static_cast<float>(cfg.local_path_margin_m), static_cast<float>(cfg.local_path_margin_m), 0);
+  const Eigen::Vector3f plo = lo - margin, phi = hi + margin;
+  auto in_path_region = [&](int v) { return inside(g.pos[v], plo, phi); };
+  search_.run(g, req.agent_node, in_path_region);
+  std::vector<int> reachable;
+  for (int v : search_.reached()) {
+    if (inside(g.pos[v], lo, hi)) reachable.push_back(v);
+  }
   std::sort(reachable.begin(), reachable.end());
 
   // 2. Candidate viewpoints on a grid of viewpoint_spacing_m (the agent's own node is candidate 0).
@@ -110,9 +116,22 @@ LocalPlan LocalPlanner::plan(const WorldModel& world, const NavGraph& nav, const
     }
   }
   sees[0].clear();
+  // A target only a viewpoint of too little total gain sees is not worth a visit: not coverable either.
+  {
+    std::vector<char> worth(targets.size(), 0);
+    for (size_t c = 1; c < cand.size(); ++c) {
+      int gain = 0;
+      for (int t : sees[c]) gain += coverable[t] ? targets[t].weight : 0;
+      if (gain < std::max(1, cfg.min_viewpoint_gain)) continue;
+      for (int t : sees[c]) worth[t] = 1;
+    }
+    for (size_t t = 0; t < targets.size(); ++t) coverable[t] = coverable[t] && worth[t];
+  }
   std::vector<int> weight(targets.size());
   for (size_t t = 0; t < targets.size(); ++t) {
-    weight[t] = coverable[t] ? targets[t].weight : 0;
+    const bool mine = req.allowed_cells == nullptr ||
+                      std::binary_search(req.allowed_cells->begin(), req.allowed_cells->end(), targets[t].cell);
+    weight[t] = coverable[t] && mine ? targets[t].weight : 0;
     out.coverable += coverable[t];
   }
 
@@ -222,7 +241,7 @@ LocalPlan LocalPlanner::plan(const WorldModel& world, const NavGraph& nav, const
   std::vector<double> d(n * n, 0);
   std::vector<std::vector<std::vector<int>>> legs(n, std::vector<std::vector<int>>(n));
   for (int i = 0; i < n; ++i) {
-    leg_search_.run(g, nodes[i], [&](int v) { return inside(g.pos[v], lo, hi); }, kInfCost, nodes);
+    leg_search_.run(g, nodes[i], in_path_region, kInfCost, nodes);
     for (int j = 0; j < n; ++j) {
       const float dist = leg_search_.dist(nodes[j]);
       d[i * n + j] = dist < kInfCost ? dist : 1e6;

@@ -20,6 +20,9 @@ struct LocalPlanRequest {
   // The first viewpoint of the agent's previous local path: kept as the next one while it still sees enough,
   // so that replanning does not make the agent turn back and forth between near-equal tours.
   bool has_committed = false;
+  // Cooperative mode: only targets in these cells count for this agent (the cells the routing gave it and
+  // the cells nobody was given); nullptr: every target in the horizon.
+  const std::vector<uint64_t>* allowed_cells = nullptr;  // sorted
   Eigen::Vector3f committed = Eigen::Vector3f::Zero();
 };
 

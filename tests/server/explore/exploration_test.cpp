@@ -1,5 +1,5 @@
-// End-to-end oracle-mode exploration on synthetic worlds: a kinematic agent follows the planner's paths and
-// scans by ray casting; ground-truth coverage of the walls' faces is measured independently of the planner.
+// End-to-end oracle-mode exploration on synthetic worlds: kinematic agents follow the planner's paths and
+// scan by ray casting; ground-truth coverage of the walls' faces is measured independently of the planner.
 #include <gtest/gtest.h>
 
 #include <cstdio>
@@ -15,18 +15,51 @@ RunResult run(const SyntheticWorld& w, std::vector<Eigen::Vector3d> starts, Plan
   o.mode = mode;
   o.max_time_s = max_t;
   const RunResult r = run_exploration(w, o);
-  std::printf("agents %zu %s: coverage %.3f complete %d time %.1f s t90 %.1f s plans %d crossings %d\n",
+  double dist = 0;
+  for (double d : r.distance_m) dist += d;
+  std::printf("agents %zu %s: coverage %.3f complete %d time %.1f s t90 %.1f s plans %d crossings %d dist %.0f m\n",
               o.starts.size(), to_string(mode), r.coverage, r.complete, r.time_s, r.time_to_90_s, r.plans,
-              r.wall_crossings);
+              r.wall_crossings, dist);
   return r;
 }
 
+const std::vector<Eigen::Vector3d> kStarts{{3, 3, 0}, {5, 3, 0}, {3, 5, 0}};
+
 TEST(Exploration, OneAgentExploresRooms) {
   const SyntheticWorld w = SyntheticWorld::rooms(40, 30, 3, 2);
+  const RunResult r = run(w, {kStarts[0]}, PlanMode::kCooperative);
+  EXPECT_TRUE(r.complete);
+  EXPECT_GE(r.coverage, 0.95);
+  EXPECT_EQ(r.wall_crossings, 0);
+}
+
+class MultiAgent : public ::testing::TestWithParam<int> {};
+
+TEST_P(MultiAgent, CooperativeCoversAndBeatsIndependent) {
+  const int n = GetParam();
+  const SyntheticWorld w = SyntheticWorld::rooms(60, 40, 4, 3);
+  const std::vector<Eigen::Vector3d> starts(kStarts.begin(), kStarts.begin() + n);
+  const RunResult coop = run(w, starts, PlanMode::kCooperative);
+  EXPECT_TRUE(coop.complete);
+  EXPECT_GE(coop.coverage, 0.95);
+  EXPECT_EQ(coop.wall_crossings, 0);
+  if (n >= 2) {
+    const RunResult indep = run(w, starts, PlanMode::kIndependent);
+    EXPECT_GE(indep.coverage, 0.9);
+    EXPECT_LT(coop.time_to_90_s, indep.time_to_90_s);
+    EXPECT_LT(coop.time_s, indep.time_s);
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(Agents, MultiAgent, ::testing::Values(1, 2, 3));
+
+TEST(Exploration, TwoFloorsWithRamp) {
+  const SyntheticWorld w = SyntheticWorld::two_floors();
   const RunResult r = run(w, {{3, 3, 0}}, PlanMode::kCooperative);
   EXPECT_TRUE(r.complete);
   EXPECT_GE(r.coverage, 0.95);
   EXPECT_EQ(r.wall_crossings, 0);
+  EXPECT_GT(r.max_z, 3.0) << "the agent never went up the ramp";
 }
 
 }  // namespace

@@ -217,6 +217,9 @@ RunResult run_exploration(const SyntheticWorld& world, const RunOptions& opt) {
           std::printf("  agent %d %s vp %d cells %d path %zu (local %zu) at %.1f %.1f %.1f\n", ap.agent,
                       to_string(ap.status), ap.viewpoints, ap.assigned_cells, ap.path_M.size(), ap.local_waypoints,
                       pos[ap.agent - 1].x(), pos[ap.agent - 1].y(), pos[ap.agent - 1].z());
+        if (std::getenv("EXPLORE_VERBOSE_PATH"))
+          for (size_t q = 0; q < r.agents[0].path_M.size() && q < 12; ++q)
+            std::printf("    wp %.2f %.2f %.2f\n", r.agents[0].path_M[q].x(), r.agents[0].path_M[q].y(), r.agents[0].path_M[q].z());
       }
       rr.global_ms.push_back(r.global_ms);
       for (const AgentPlan& ap : r.agents) rr.local_ms.push_back(ap.local_ms);
@@ -245,6 +248,7 @@ RunResult run_exploration(const SyntheticWorld& world, const RunOptions& opt) {
         const bool reached = len <= budget;
         budget -= std::min(len, budget);
         pos[k] = np;
+        rr.max_z = std::max(rr.max_z, np.z());
         if (reached) ++next_wp[k];
       }
       rr.distance_m[k] += before - budget;

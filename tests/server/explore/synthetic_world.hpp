@@ -54,6 +54,7 @@ struct RunResult {
   int wall_crossings = 0;        // path segments the agent drove through a box
   std::vector<double> local_ms, global_ms;
   std::vector<double> distance_m;
+  double max_z = 0;              // highest ground an agent reached
 };
 
 struct RunOptions {
