@@ -17,8 +17,20 @@ add_library(muitare_sim STATIC
   world/start_poses.cpp
   lidar/ray_caster.cpp
   lidar/spinning_lidar.cpp
+  lidar/two_lane_runner.cpp
   physics/physics_world.cpp
   odometry/drift_model.cpp
   metrics/explored_volume.cpp
+  picture/top_view.cpp
+  drivers/test_drivers.cpp
 )
-target_link_libraries(muitare_sim PUBLIC Eigen3::Eigen PRIVATE PkgConfig::ODE embree assimp::assimp PNG::PNG)
+target_link_libraries(muitare_sim PUBLIC Eigen3::Eigen PkgConfig::ODE Threads::Threads PRIVATE embree assimp::assimp PNG::PNG)
+
+# The server-only simulation run (sim/runner/, owned by the integration) joins the simulator with the
+# firmware and the server; muitare-sim's `run` subcommand lives there.
+add_subdirectory(runner)
+add_executable(muitare-sim cli/main.cpp cli/flags.cpp cli/world_command.cpp cli/drive_command.cpp)
+target_link_libraries(muitare-sim PRIVATE muitare_sim muitare_runner)
+
+add_executable(bench-sim bench/bench_sim.cpp)
+target_link_libraries(bench-sim PRIVATE muitare_sim)

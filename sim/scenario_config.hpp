@@ -54,7 +54,9 @@ enum class StartPlacement : uint8_t {
 struct CoverageConfig {
   double voxel_m = 1.0;
   double coverage_range_m = 15.0;
-  int column_stride = 1;  // traverse every k-th lidar column (hits of all rays always count); 1 = exact
+  // Traverse every k-th lidar column: at 3 (3 degrees) neighbouring rays are under one 1 m voxel apart
+  // out to 19 m, so little is missed, at a third of the cost (measured in docs/sim.md). 1 = every ray.
+  int column_stride = 3;
 };
 
 struct ScenarioConfig {
@@ -67,6 +69,8 @@ struct ScenarioConfig {
   double near_radius_m = 15.0;
   double min_start_separation_m = 3.0;
   double physics_dt_s = 0.01;
+  // Cast lidar rays on two threads (the caller and one helper). Results are identical either way.
+  bool parallel_lidar = true;
   LidarConfig lidar;
   OdometryDriftConfig odometry;
   VehicleConfig vehicle;

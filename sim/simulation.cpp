@@ -2,6 +2,7 @@
 
 #include "sim/lidar/ray_caster.hpp"
 #include "sim/lidar/spinning_lidar.hpp"
+#include "sim/lidar/two_lane_runner.hpp"
 #include "sim/metrics/explored_volume.hpp"
 #include "sim/odometry/drift_model.hpp"
 #include "sim/physics/physics_world.hpp"
@@ -29,10 +30,9 @@ constexpr double kSensorHeightAboveBase = 0.45;
 constexpr double kExplorableHeight = 3.0;  // free space above walkable ground that counts as explorable
 
 // Ray against an oriented box (slab test in the box frame); returns distance or +inf.
-double ray_box(const Eigen::Isometry3d& T_W_box, const Eigen::Vector3d& half, const Eigen::Vector3d& o_W,
+double ray_box(const Eigen::Isometry3d& T_box_W, const Eigen::Vector3d& half, const Eigen::Vector3d& o_W,
                const Eigen::Vector3d& d_W, double t_max) {
-  const Eigen::Isometry3d T = T_W_box.inverse();
-  const Eigen::Vector3d o = T * o_W, d = T.linear() * d_W;
+  const Eigen::Vector3d o = T_box_W * o_W, d = T_box_W.linear() * d_W;
   double t0 = 0, t1 = t_max;
   for (int k = 0; k < 3; ++k) {
     if (std::abs(d[k]) < 1e-12) {
@@ -61,6 +61,14 @@ struct RobotRuntime {
   RobotMetrics metrics;
   bool was_touching = false;
   std::vector<Eigen::Vector3d> trajectory;
+  // Per step scratch for the lidar passes.
+  Eigen::Isometry3d T_W_sensor = Eigen::Isometry3d::Identity();
+  std::vector<Eigen::Isometry3d> T_box_W_others;
+};
+
+struct ColumnJob {
+  int robot;
+  uint64_t column;  // columns swept since the start (revolution = column / columns)
 };
 
 struct Simulation::Impl {
@@ -75,6 +83,9 @@ struct Simulation::Impl {
   Eigen::Vector3d robot_box_centre, robot_box_half;  // in the base frame, for rays hitting other robots
   uint64_t t_us = 0, dt_us = 0;
   uint64_t steps = 0;
+  std::unique_ptr<TwoLaneRunner> runner;
+  std::vector<ColumnJob> jobs;
+  std::vector<float> distances;
 };
 
 Simulation::Simulation(const ScenarioConfig& config) : config_(config), impl_(std::make_unique<Impl>()) {
@@ -86,6 +97,7 @@ Simulation::Simulation(const ScenarioConfig& config) : config_(config), impl_(st
   const std::vector<StartPose> starts = choose_start_poses(s.world, *s.free_space, config, derive_seed(config.seed, 1, 0));
   s.physics = std::make_unique<PhysicsWorld>(s.world.mesh, config.vehicle, config.physics_dt_s);
   s.lidar = std::make_unique<SpinningLidar>(config.lidar);
+  s.runner = std::make_unique<TwoLaneRunner>(config.parallel_lidar);
   s.explored = std::make_unique<ExploredVolume>(s.world.bounds, config.coverage.voxel_m, config.coverage.coverage_range_m);
   s.dt_us = static_cast<uint64_t>(std::llround(config.physics_dt_s * 1e6));
   s.T_base_sensor.translation() = Eigen::Vector3d(0, 0, kSensorHeightAboveBase);
@@ -98,7 +110,7 @@ Simulation::Simulation(const ScenarioConfig& config) : config_(config), impl_(st
     const int index = s.physics->add_robot(starts[i].ground, starts[i].yaw_rad);
     const Eigen::Isometry3d T_W_base = s.physics->state(index).T_W_base;
     RobotRuntime r{T_W_base, T_W_base, DriftModel(config.odometry, derive_seed(config.seed, 2, i)),
-                   std::mt19937_64(derive_seed(config.seed, 3, i)), {}, 0, {}, {}, false, {}};
+                   std::mt19937_64(derive_seed(config.seed, 3, i)), {}, 0, {}, {}, false, {}, {}, {}};
     r.trajectory.push_back(T_W_base.translation());
     s.robots.push_back(std::move(r));
   }
@@ -148,29 +160,57 @@ void Simulation::step() {
   }
 
   // Lidar: the columns each sensor swept during this step, cast at the pose at the end of the step.
+  // Pass 1 plans the columns, pass 2 casts them on two lanes (pure), pass 3 adds noise, builds the
+  // chunks and marks coverage in a fixed order (so the split never changes a result).
   const uint64_t target = s.lidar->columns_swept_until(s.t_us);
-  const int columns = s.lidar->columns();
   const int channels = s.lidar->channels();
   const LidarConfig& lc = config_.lidar;
-  std::vector<Eigen::Vector3f> dirs_W(channels);
-  std::vector<float> dist(channels);
+  s.jobs.clear();
   for (int i = 0; i < n; ++i) {
     RobotRuntime& r = s.robots[i];
-    const Eigen::Isometry3d T_W_sensor = s.physics->state(i).T_W_base * s.T_base_sensor;
-    const Eigen::Matrix3f R = T_W_sensor.linear().cast<float>();
-    const Eigen::Vector3f o = T_W_sensor.translation().cast<float>();
-    const Pose3f odom = to_pose3f(r.drift.T_A_base());
-    // Other robots near enough to be hit.
-    std::vector<Eigen::Isometry3d> others;
+    r.T_W_sensor = s.physics->state(i).T_W_base * s.T_base_sensor;
+    r.T_box_W_others.clear();
     for (int j = 0; j < n; ++j) {
       if (j == i) continue;
       const Eigen::Isometry3d& T = s.physics->state(j).T_W_base;
-      if ((T.translation() - T_W_sensor.translation()).norm() < lc.max_range_m + 1.0) {
+      if ((T.translation() - r.T_W_sensor.translation()).norm() < lc.max_range_m + 1.0) {
         Eigen::Isometry3d T_W_box = T;
         T_W_box.translation() += T.linear() * s.robot_box_centre;
-        others.push_back(T_W_box);
+        r.T_box_W_others.push_back(T_W_box.inverse());
       }
     }
+    for (uint64_t k = r.columns_done; k < target; ++k) s.jobs.push_back({i, k});
+  }
+  s.distances.resize(s.jobs.size() * channels);
+  const size_t half = s.jobs.size() / 2;
+  s.runner->run([&](int lane) {
+    std::vector<Eigen::Vector3f> dirs_W(channels);
+    const size_t from = lane == 0 ? 0 : half, to = lane == 0 ? half : s.jobs.size();
+    for (size_t jb = from; jb < to; ++jb) {
+      const ColumnJob& job = s.jobs[jb];
+      const RobotRuntime& r = s.robots[job.robot];
+      const Eigen::Matrix3f R = r.T_W_sensor.linear().cast<float>();
+      const Eigen::Vector3f o = r.T_W_sensor.translation().cast<float>();
+      const Eigen::Vector3f* dirs_s = s.lidar->column_directions(static_cast<int>(job.column % s.lidar->columns()));
+      for (int c = 0; c < channels; ++c) dirs_W[c] = R * dirs_s[c];
+      float* dist = &s.distances[jb * channels];
+      s.caster->cast_distances(o, dirs_W.data(), channels, 0.0f, static_cast<float>(lc.max_range_m), dist);
+      for (int c = 0; c < channels; ++c) {
+        double d = dist[c] < 0 ? std::numeric_limits<double>::infinity() : dist[c];
+        for (const auto& T_box_W : r.T_box_W_others)
+          d = std::min(d, ray_box(T_box_W, s.robot_box_half, o.cast<double>(), dirs_W[c].cast<double>(),
+                                  std::min(d, lc.max_range_m)));
+        dist[c] = std::isfinite(d) ? static_cast<float>(d) : -1.0f;
+      }
+    }
+  });
+  const int columns = s.lidar->columns();
+  size_t jb = 0;
+  for (int i = 0; i < n; ++i) {
+    RobotRuntime& r = s.robots[i];
+    const Eigen::Matrix3d R = r.T_W_sensor.linear();
+    const Eigen::Vector3d o = r.T_W_sensor.translation();
+    const Pose3f odom = to_pose3f(r.drift.T_A_base());
     while (r.columns_done < target) {
       const uint64_t scan = r.columns_done / columns;
       const uint64_t end = std::min<uint64_t>(target, (scan + 1) * columns);
@@ -182,21 +222,16 @@ void Simulation::step() {
       chunk.end_column = static_cast<uint16_t>(end - scan * columns);
       chunk.ends_scan = end == (scan + 1) * columns;
       chunk.points.reserve((end - r.columns_done) * channels);
-      for (uint64_t k = r.columns_done; k < end; ++k) {
+      for (uint64_t k = r.columns_done; k < end; ++k, ++jb) {
         const int col = static_cast<int>(k % columns);
         const Eigen::Vector3f* dirs_s = s.lidar->column_directions(col);
-        for (int c = 0; c < channels; ++c) dirs_W[c] = R * dirs_s[c];
-        s.caster->cast_distances(o, dirs_W.data(), channels, 0.0f, static_cast<float>(lc.max_range_m), dist.data());
+        const float* dist = &s.distances[jb * channels];
         const bool cover = col % config_.coverage.column_stride == 0;
         for (int c = 0; c < channels; ++c) {
-          double d = dist[c] < 0 ? std::numeric_limits<double>::infinity() : dist[c];
-          for (const auto& T_box : others)
-            d = std::min(d, ray_box(T_box, s.robot_box_half, o.cast<double>(), dirs_W[c].cast<double>(),
-                                    std::min(d, lc.max_range_m)));
-          const bool hit = std::isfinite(d);
-          if (cover) s.explored->observe_ray(o.cast<double>(), dirs_W[c].cast<double>(), hit ? d : lc.max_range_m, hit);
+          const bool hit = dist[c] >= 0;
+          if (cover) s.explored->observe_ray(o, R * dirs_s[c].cast<double>(), hit ? dist[c] : lc.max_range_m, hit);
           if (!hit) continue;
-          const double noisy = d + lc.range_noise_stddev_m * r.normal(r.noise_rng);
+          const double noisy = dist[c] + lc.range_noise_stddev_m * r.normal(r.noise_rng);
           if (noisy < lc.min_range_m || noisy > lc.max_range_m) continue;
           const Eigen::Vector3f p = dirs_s[c] * static_cast<float>(noisy);
           chunk.points.push_back({p.x(), p.y(), p.z(), static_cast<uint8_t>(c), 0, s.lidar->azimuth_cdeg(col)});

@@ -85,11 +85,33 @@ void RayCaster::cast_distances(const Eigen::Vector3f& origin, const Eigen::Vecto
                                float t_min, float t_max, float* distances) const {
   RTCIntersectContext ctx;
   rtcInitIntersectContext(&ctx);
-  for (int i = 0; i < count; ++i) {
-    RTCRayHit rh;
-    fill_ray(rh, origin, directions[i], t_min, t_max);
-    rtcIntersect1(impl_->scene, &ctx, &rh);
-    distances[i] = rh.hit.geomID == RTC_INVALID_GEOMETRY_ID ? -1.0f : rh.ray.tfar;
+  ctx.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;  // a lidar column: one origin, neighbouring directions
+  // Packets of 16 (a VLP-16 column is exactly one packet).
+  for (int base = 0; base < count; base += 16) {
+    alignas(64) RTCRayHit16 rh;
+    alignas(64) int valid[16];
+    for (int k = 0; k < 16; ++k) {
+      const int i = base + k;
+      valid[k] = i < count ? -1 : 0;
+      const Eigen::Vector3f& d = directions[i < count ? i : base];
+      rh.ray.org_x[k] = origin.x();
+      rh.ray.org_y[k] = origin.y();
+      rh.ray.org_z[k] = origin.z();
+      rh.ray.dir_x[k] = d.x();
+      rh.ray.dir_y[k] = d.y();
+      rh.ray.dir_z[k] = d.z();
+      rh.ray.tnear[k] = t_min;
+      rh.ray.tfar[k] = t_max;
+      rh.ray.mask[k] = 0xFFFFFFFFu;
+      rh.ray.time[k] = 0;
+      rh.ray.flags[k] = 0;
+      rh.ray.id[k] = k;
+      rh.hit.geomID[k] = RTC_INVALID_GEOMETRY_ID;
+      rh.hit.instID[0][k] = RTC_INVALID_GEOMETRY_ID;
+    }
+    rtcIntersect16(valid, impl_->scene, &ctx, &rh);
+    for (int k = 0; k < 16 && base + k < count; ++k)
+      distances[base + k] = rh.hit.geomID[k] == RTC_INVALID_GEOMETRY_ID ? -1.0f : rh.ray.tfar[k];
   }
 }
 

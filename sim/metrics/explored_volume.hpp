@@ -17,7 +17,8 @@ class ExploredVolume {
   ExploredVolume(const Aabb& bounds, double voxel_m, double coverage_range_m);
 
   // A lidar ray from origin (W) along unit dir; `range` is the hit distance, or the max range if no hit.
-  // Marks voxels along the ray up to min(range, coverage range), and the hit voxel if within range.
+  // Marks voxels along the ray up to min(range, coverage range): the ones it passed and the one it ends in
+  // (the hit voxel when the hit is within the coverage range).
   void observe_ray(const Eigen::Vector3d& origin, const Eigen::Vector3d& dir, double range, bool hit);
   // Marks voxel p as part of the explorable reference.
   void set_explorable(const Eigen::Vector3d& p);

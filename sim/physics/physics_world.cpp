@@ -73,6 +73,7 @@ PhysicsWorld::PhysicsWorld(const TriangleMesh& mesh, const VehicleConfig& vehicl
   dWorldSetContactSurfaceLayer(impl_->world, 0.002);
   dWorldSetContactMaxCorrectingVel(impl_->world, 2.0);
   dWorldSetAutoDisableFlag(impl_->world, 0);
+  dWorldSetQuickStepNumIterations(impl_->world, 30);
   impl_->space = dSimpleSpaceCreate(nullptr);  // few geoms; a fixed pair order keeps runs bit-identical
   impl_->contacts = dJointGroupCreate(0);
 
@@ -168,7 +169,7 @@ void PhysicsWorld::step() {
     r.state.touching_obstacle = false;
   }
   dSpaceCollide(impl_->space, impl_.get(), &Impl::near_callback);
-  dWorldStep(impl_->world, dt);
+  dWorldQuickStep(impl_->world, dt);  // iterative solver: faster than the dense LCP, no LCP warnings
   dJointGroupEmpty(impl_->contacts);
   for (auto& r : impl_->robots) {
     const dReal* p = dBodyGetPosition(r.body);
