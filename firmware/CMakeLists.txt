@@ -28,3 +28,9 @@ target_link_libraries(fw-golden PRIVATE muitare_firmware_golden)
 add_executable(bench-fw bench/bench_fw.cpp)
 target_link_libraries(bench-fw PRIVATE muitare_firmware muitare_protocol)
 target_compile_definitions(bench-fw PRIVATE MUITARE_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+
+# muitare-agent: the core as a Linux process on a SocketCAN or userspace bus.
+if(TARGET muitare_bus)
+  add_executable(muitare-agent linux/main.cpp)
+  target_link_libraries(muitare-agent PRIVATE muitare_firmware muitare_protocol muitare_bus)
+endif()

@@ -1,0 +1,158 @@
+// muitare-agent: the agent firmware core as a Linux process on a CAN bus (hardware-in-loop runs).
+//
+//   muitare-agent --bus socketcan:vcan0|bus:NAME --node N [--session S] [--drive can|none]
+//                 [--auto-start] [--watchdog-ms MS] [--bandwidth BYTES_PER_S] [--duration-s S]
+//                 [--stats-s S]
+//
+// The server link and (with --drive can) the drive controller node share the bus: velocity commands
+// go to node 0x40+N, its WheelOdometry is integrated into the odometry pose. Lidar input: none yet
+// (the hardware-in-loop issue adds the simulator's lidar packets; Agent::on_scan_chunk is the entry).
+// Runs until SIGINT/SIGTERM or --duration-s; prints a counter line to stderr every --stats-s.
+#include <csignal>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <ctime>
+#include <string>
+#include <unistd.h>
+
+#include "firmware/core/agent.hpp"
+#include "firmware/core/drive/can_drive.hpp"
+#include "firmware/linux/split_port.hpp"
+#include "shared/bus/open_port.hpp"
+
+namespace {
+
+using namespace muitare;
+using namespace muitare::firmware;
+
+volatile std::sig_atomic_t g_stop = 0;
+void on_signal(int) { g_stop = 1; }
+
+struct SteadyTicks : TickSource {
+  uint32_t now_ticks() override {
+    timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return static_cast<uint32_t>(static_cast<uint64_t>(ts.tv_sec) * 1000000000ull + static_cast<uint64_t>(ts.tv_nsec));
+  }
+};
+
+struct NullDrive : Drive {
+  void command(float, float) override {}
+};
+
+int usage(const char* why) {
+  std::fprintf(stderr,
+               "muitare-agent: %s\n"
+               "usage: muitare-agent --bus socketcan:IF|bus:NAME --node N [--session S] [--drive can|none]\n"
+               "                     [--auto-start] [--watchdog-ms MS] [--bandwidth B_PER_S] [--duration-s S]\n"
+               "                     [--stats-s S]\n",
+               why);
+  return 2;
+}
+
+bool parse_uint(const char* s, unsigned long max, unsigned long& out) {
+  char* end = nullptr;
+  out = std::strtoul(s, &end, 10);
+  return end != s && *end == '\0' && out <= max;
+}
+
+// Storage for the agent: a static object, as on the MCU (no heap once running).
+alignas(Agent) unsigned char g_agent_storage[sizeof(Agent)];
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  std::string bus;
+  unsigned long node = 0, session = 0, watchdog_ms = 1000, bandwidth = 20000, duration_s = 0, stats_s = 5;
+  bool auto_start = false, can_drive = true;
+  for (int i = 1; i < argc; ++i) {
+    const std::string a = argv[i];
+    const char* v = i + 1 < argc ? argv[i + 1] : nullptr;
+    auto need = [&](unsigned long max, unsigned long& out) {
+      if (v == nullptr || !parse_uint(v, max, out)) return false;
+      ++i;
+      return true;
+    };
+    if (a == "--bus" && v != nullptr) {
+      bus = v;
+      ++i;
+    } else if (a == "--node") {
+      if (!need(protocol::kMaxAgents, node)) return usage("--node takes 1..32");
+    } else if (a == "--session") {
+      if (!need(0xFFFF, session)) return usage("--session takes 1..65535");
+    } else if (a == "--drive" && v != nullptr) {
+      can_drive = std::string(v) == "can";
+      if (!can_drive && std::string(v) != "none") return usage("--drive takes can or none");
+      ++i;
+    } else if (a == "--auto-start") {
+      auto_start = true;
+    } else if (a == "--watchdog-ms") {
+      if (!need(600000, watchdog_ms)) return usage("--watchdog-ms takes 0..600000");
+    } else if (a == "--bandwidth") {
+      if (!need(10000000, bandwidth) || bandwidth == 0) return usage("--bandwidth takes 1..10000000");
+    } else if (a == "--duration-s") {
+      if (!need(86400 * 365, duration_s)) return usage("--duration-s takes seconds");
+    } else if (a == "--stats-s") {
+      if (!need(86400, stats_s)) return usage("--stats-s takes seconds");
+    } else {
+      return usage(("unknown or incomplete option " + a).c_str());
+    }
+  }
+  if (bus.empty() || node == 0) return usage("--bus and --node are required");
+  if (session == 0) session = (static_cast<unsigned long>(bus::monotonic_now_us()) ^ static_cast<unsigned long>(getpid())) % 0xFFFF + 1;
+
+  bus::ErrorText err;
+  std::unique_ptr<bus::PollablePort> port = bus::open_os_port(bus, bus::PortOptions{}, &err);
+  if (!port) {
+    std::fprintf(stderr, "muitare-agent: cannot open %s: %s\n", bus.c_str(), err.c_str());
+    return 1;
+  }
+  linux_agent::SplitPort split(*port, static_cast<uint8_t>(node));
+  CanDrive drive_can(split, static_cast<uint8_t>(node));
+  NullDrive drive_none;
+  SteadyTicks ticks;
+  Agent* agent = new (g_agent_storage) Agent(split, can_drive ? static_cast<Drive&>(drive_can) : drive_none, &ticks);
+
+  AgentConfig cfg;
+  cfg.node_id = static_cast<uint8_t>(node);
+  cfg.session = static_cast<uint16_t>(session);
+  cfg.auto_start = auto_start;
+  cfg.watchdog_us = static_cast<TimeUs>(watchdog_ms) * 1000u;
+  cfg.link.bandwidth_bytes_per_s = static_cast<uint32_t>(bandwidth);
+  const TimeUs start = bus::monotonic_now_us();
+  if (agent->init(cfg, start) != Status::kOk) {
+    std::fprintf(stderr, "muitare-agent: invalid configuration\n");
+    return 1;
+  }
+  std::signal(SIGINT, on_signal);
+  std::signal(SIGTERM, on_signal);
+  std::fprintf(stderr, "muitare-agent: node %lu session %lu on %s, drive %s\n", node, session, bus.c_str(),
+               can_drive ? "can" : "none");
+
+  TimeUs next_stats = start + static_cast<TimeUs>(stats_s) * 1000000u;
+  while (g_stop == 0) {
+    const TimeUs now = bus::monotonic_now_us();
+    if (duration_s != 0 && now - start >= static_cast<TimeUs>(duration_s) * 1000000u) break;
+    agent->step(now);
+    Pose3f T_A_B;
+    if (split.take_odometry(T_A_B)) agent->on_odometry(T_A_B, now);
+    if (stats_s != 0 && now >= next_stats) {
+      next_stats += static_cast<TimeUs>(stats_s) * 1000000u;
+      const AgentCounters& c = agent->counters();
+      const TaskStats& ctl = agent->task_stats(TaskId::kControl);
+      std::fprintf(stderr,
+                   "muitare-agent: state=%s rx=%u tx=%u heartbeats=%u paths=%u rejected=%u keyframes=%u/%u "
+                   "watchdog=%u control p99=%u ns max=%u ns\n",
+                   to_string(agent->state()), c.link.frames_rx, c.link.frames_tx, c.link.heartbeats_sent,
+                   c.follower.paths_accepted,
+                   c.follower.paths_rejected_malformed + c.follower.paths_rejected_stale +
+                       c.follower.paths_rejected_session + c.follower.paths_rejected_not_running,
+                   c.keyframe.sent, c.keyframe.made, c.follower.watchdog_stops, ctl.p99_ticks(), ctl.max_ticks);
+    }
+    port->wait_readable(1);  // wake for frames, at the latest after 1 ms (the link task period is 2 ms)
+  }
+  drive_can.command(0.0f, 0.0f);  // leave the robot stopped
+  agent->~Agent();
+  return 0;
+}
