@@ -3,6 +3,8 @@
 // watchdog / e-stop stop it, malformed / stale / foreign paths and frame floods are counted and never
 // acted upon, heartbeats at their rate, and nothing allocates after init().
 #include "firmware/core/agent.hpp"
+#include "firmware/core/drive/can_drive.hpp"
+#include "firmware/core/drive/wheel_odometry.hpp"
 
 #include <gtest/gtest.h>
 
@@ -427,5 +429,85 @@ TEST(MallocCounter, SeesAnAllocation) {
   delete p;
   EXPECT_EQ(n, 1);
 }
+}  // namespace
+}  // namespace muitare::firmware
+
+namespace muitare::firmware {
+namespace {
+
+TEST(Agent, FuzzedPathMessagesAreRejectedAndCounted) {
+  AgentConfig c = base_config();
+  auto rig = std::make_unique<Rig>(c);
+  rig->run(50000);
+  std::mt19937 rng(11);
+  uint8_t buf[protocol::kMaxPathBytes];
+  uint32_t sent = 0;
+  for (int i = 0; i < 300; ++i) {
+    // Start from a valid encoding half the time and flip bytes; otherwise pure noise with a path header.
+    size_t n;
+    if (i % 2 == 0) {
+      const auto enc = protocol::encode_path(make_path(100 + i, {{0, 0}, {1, 1}, {2, 0}}), buf, sizeof buf);
+      ASSERT_TRUE(enc.ok());
+      n = *enc;
+      const int flips = 1 + static_cast<int>(rng() % 4);
+      for (int f = 0; f < flips; ++f) buf[rng() % n] ^= static_cast<uint8_t>(1u << (rng() % 8));
+    } else {
+      n = 2 + rng() % (sizeof buf - 2);
+      for (size_t k = 0; k < n; ++k) buf[k] = static_cast<uint8_t>(rng());
+      buf[0] = static_cast<uint8_t>(protocol::PayloadKind::kPath);
+      buf[1] = protocol::kPathVersion;
+    }
+    if (rig->server.send_raw(kNode, buf, n, rig->now) == Status::kOk) ++sent;
+    rig->run(rig->now + 30000);
+  }
+  const FollowerCounters& f = rig->agent.counters().follower;
+  EXPECT_GT(sent, 250u);
+  // A flipped bit either breaks the CRC (rejected) or, rarely, hits nothing checked; never more accepted
+  // paths than valid messages, and every one of them accounted for.
+  EXPECT_EQ(f.paths_accepted, 0u);
+  EXPECT_GE(f.paths_rejected_malformed + f.paths_rejected_session + f.paths_rejected_stale, sent - 5);
+  EXPECT_LE(rig->drive.last_v, 3.0f);
+}
+
+TEST(WheelOdometry, IntegratesArcsAndSkipsGaps) {
+  WheelOdometryIntegrator odo(500);
+  protocol::WheelOdometry m;
+  m.forward_mps = 1.0f;
+  m.yaw_rate_rps = static_cast<float>(M_PI) / 10.0f;  // a half circle in 10 s, radius 3.18 m
+  for (uint32_t t = 0; t <= 10000; t += 20) {
+    m.stamp_ms = static_cast<uint16_t>(t + 65000);  // wraps through 65535
+    odo.add(m);
+  }
+  const float R = 10.0f / static_cast<float>(M_PI);
+  EXPECT_NEAR(odo.planar().x, 0.0f, 0.01f);
+  EXPECT_NEAR(odo.planar().y, 2 * R, 0.01f);
+  m.stamp_ms = static_cast<uint16_t>(m.stamp_ms + 2000);  // a 2 s outage: not integrated across
+  EXPECT_FALSE(odo.add(m));
+  EXPECT_NEAR(odo.planar().y, 2 * R, 0.01f);
+}
+
+TEST(CanDrive, SendsSequencedVelocityCommandsToTheDriveNode) {
+  Link link;
+  CanDrive drive(link.agent_port, 5, 100);
+  drive.command(1.25f, -0.5f);
+  drive.command(0.0f, 0.0f);
+  can::Frame f;
+  ASSERT_EQ(link.to_server.pop(f), Status::kOk);
+  protocol::CanId id;
+  ASSERT_EQ(protocol::decode_id(f, id), Status::kOk);
+  EXPECT_EQ(id.dst, protocol::drive_node_of(5));
+  protocol::VelocityCommand v;
+  ASSERT_EQ(protocol::decode(f, v), Status::kOk);
+  EXPECT_NEAR(v.forward_mps, 1.25f, 1e-3f);
+  EXPECT_NEAR(v.yaw_rate_rps, -0.5f, 1e-3f);
+  EXPECT_EQ(v.seq, 0u);
+  EXPECT_FALSE(v.hold);
+  ASSERT_EQ(link.to_server.pop(f), Status::kOk);
+  ASSERT_EQ(protocol::decode(f, v), Status::kOk);
+  EXPECT_EQ(v.seq, 1u);
+  EXPECT_TRUE(v.hold);
+  EXPECT_EQ(drive.sent(), 2u);
+}
+
 }  // namespace
 }  // namespace muitare::firmware
