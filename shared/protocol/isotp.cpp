@@ -254,63 +254,112 @@ void Receiver::fail(NResult r) {
   state_ = RxState::kIdle;
 }
 
+namespace {
+
+// SF_DL and the data offset of a single frame; false when it is malformed (9.6.2).
+bool parse_single(const uint8_t* data, size_t can_dl, size_t* sf_dl, size_t* off) {
+  if (can_dl <= 8) {
+    *sf_dl = data[0] & 0x0F;
+    *off = 1;
+  } else {
+    if ((data[0] & 0x0F) != 0) return false;
+    *sf_dl = data[1];
+    *off = 2;
+    if (*sf_dl <= 7) return false;  // the escape is only for what a classic SF cannot carry
+  }
+  return *sf_dl != 0 && *sf_dl <= can_dl - *off;
+}
+
+// FF_DL and the data offset of a first frame; false when it is malformed (9.6.3).
+bool parse_first(const uint8_t* data, size_t can_dl, size_t* ff_dl, size_t* off) {
+  if (can_dl < 8) return false;  // an FF always fills its frame: CAN_DL = RX_DL >= 8
+  *ff_dl = static_cast<size_t>(data[0] & 0x0F) << 8 | data[1];
+  *off = 2;
+  if (*ff_dl == 0) {
+    *ff_dl = static_cast<size_t>(data[2]) << 24 | static_cast<size_t>(data[3]) << 16 |
+             static_cast<size_t>(data[4]) << 8 | data[5];
+    *off = 6;
+    if (*ff_dl <= kMaxShortFfDl) return false;  // the escape is only for FF_DL > 4095
+  }
+  const size_t ff_dl_min = can_dl == 8 ? 8 : can_dl - 1;  // below that it would have been an SF
+  return *ff_dl >= ff_dl_min;
+}
+
+}  // namespace
+
+void Receiver::take_single(const uint8_t* data, size_t sf_dl, size_t off) {
+  std::memcpy(buf_, data + off, sf_dl);
+  len_ = sf_dl;
+  received_ = sf_dl;
+  state_ = RxState::kComplete;
+  push_end(NResult::kOk, sf_dl);
+}
+
+void Receiver::take_first(const uint8_t* data, size_t can_dl, size_t ff_dl, size_t off, TimeUs now) {
+  overflow_owed_ = false;  // this FF supersedes an OVFLW owed for an earlier one
+  len_ = ff_dl;
+  received_ = can_dl - off;
+  std::memcpy(buf_, data + off, received_);
+  rx_dl_ = can_dl;
+  next_sn_ = 1;
+  in_block_ = 0;
+  state_ = RxState::kSendFlowControl;
+  due_since_ = now;
+}
+
+void Receiver::park(const uint8_t* data, size_t can_dl, TimeUs now) {
+  if (parked_) push_end(NResult::kUnexpPdu, 0);  // the peer started over; the older one is gone
+  std::memcpy(parked_frame_, data, can_dl);
+  parked_len_ = can_dl;
+  parked_ = true;
+  parked_since_ = now;
+  next_wait_at_ = now;
+  waits_sent_ = 0;
+}
+
+void Receiver::unpark(TimeUs now) {
+  parked_ = false;
+  size_t dl = 0, off = 0;
+  if ((parked_frame_[0] >> 4) == static_cast<uint8_t>(PciType::kSingle)) {
+    if (parse_single(parked_frame_, parked_len_, &dl, &off)) take_single(parked_frame_, dl, off);
+  } else if (parse_first(parked_frame_, parked_len_, &dl, &off)) {
+    take_first(parked_frame_, parked_len_, dl, off, now);
+  }
+}
+
 bool Receiver::on_frame(const uint8_t* data, size_t can_dl, TimeUs now) {
   if (cfg_ == nullptr || can_dl == 0 || can_dl > kMaxCanDl) return false;
   if (can_dl > 8 && !can::valid_fd_len(can_dl)) return false;
   const bool in_progress = state_ == RxState::kSendFlowControl || state_ == RxState::kWaitConsecutive;
+  size_t dl = 0, off = 0;
   switch (static_cast<PciType>(data[0] >> 4)) {
     case PciType::kSingle: {
-      size_t sf_dl = 0, off = 0;
-      if (can_dl <= 8) {
-        sf_dl = data[0] & 0x0F;
-        off = 1;
-      } else {
-        if ((data[0] & 0x0F) != 0) return false;
-        sf_dl = data[1];
-        off = 2;
-        if (sf_dl <= 7) return false;  // the escape is only for what a classic SF cannot carry (9.6.2.1)
+      if (!parse_single(data, can_dl, &dl, &off) || dl > cap_) return false;
+      if (state_ == RxState::kComplete) {
+        park(data, can_dl, now);  // taken when the held message is released
+        return true;
       }
-      if (sf_dl == 0 || sf_dl > can_dl - off) return false;
-      if (state_ == RxState::kComplete || sf_dl > cap_) return false;  // nowhere to put it
       if (in_progress) fail(NResult::kUnexpPdu);  // a new SF ends the running reception (9.8.2)
-      std::memcpy(buf_, data + off, sf_dl);
-      len_ = sf_dl;
-      received_ = sf_dl;
-      state_ = RxState::kComplete;
-      push_end(NResult::kOk, sf_dl);
+      take_single(data, dl, off);
       return true;
     }
 
     case PciType::kFirst: {
-      if (can_dl < 8) return false;  // an FF always fills its frame: CAN_DL = RX_DL >= 8 (9.6.3)
-      size_t ff_dl = static_cast<size_t>(data[0] & 0x0F) << 8 | data[1];
-      size_t off = 2;
-      if (ff_dl == 0) {
-        ff_dl = static_cast<size_t>(data[2]) << 24 | static_cast<size_t>(data[3]) << 16 |
-                static_cast<size_t>(data[4]) << 8 | data[5];
-        off = 6;
-        if (ff_dl <= kMaxShortFfDl) return false;  // the escape is only for FF_DL > 4095
-      }
-      const size_t ff_dl_min = can_dl == 8 ? 8 : can_dl - 1;  // else it would have been an SF
-      if (ff_dl < ff_dl_min) return false;
+      if (!parse_first(data, can_dl, &dl, &off)) return false;
       if (in_progress) fail(NResult::kUnexpPdu);
-      if (state_ == RxState::kComplete || ff_dl > cap_) {
-        // Overflow is answered at the first frame (9.6.5.2); a held message also counts as no room.
+      if (dl > cap_) {
+        // Overflow is answered at the first frame (9.6.5.2).
         overflow_owed_ = true;
         overflow_due_since_ = now;
-        push_end(NResult::kBufferOvflw, ff_dl);
+        push_end(NResult::kBufferOvflw, dl);
         if (state_ != RxState::kComplete) state_ = RxState::kIdle;
         return true;
       }
-      overflow_owed_ = false;  // this FF supersedes an OVFLW owed for an earlier one
-      len_ = ff_dl;
-      received_ = can_dl - off;
-      std::memcpy(buf_, data + off, received_);
-      rx_dl_ = can_dl;
-      next_sn_ = 1;
-      in_block_ = 0;
-      state_ = RxState::kSendFlowControl;
-      due_since_ = now;
+      if (state_ == RxState::kComplete) {
+        park(data, can_dl, now);  // answered with FC WAIT until the held message is released
+        return true;
+      }
+      take_first(data, can_dl, dl, off, now);
       return true;
     }
 
@@ -365,9 +414,30 @@ bool Receiver::send_flow_control(FlowStatus fs, TimeUs now, can::Port& port) con
 
 void Receiver::step(TimeUs now, can::Port& port) {
   if (cfg_ == nullptr) return;
+  if (parked_) {
+    const bool parked_ff = (parked_frame_[0] >> 4) == static_cast<uint8_t>(PciType::kFirst);
+    if (state_ != RxState::kComplete) {
+      unpark(now);  // the buffer is free: take it now (an FF then gets its CTS below)
+    } else if (parked_ff && now >= next_wait_at_) {
+      if (waits_sent_ >= cfg_->max_wait_frames) {
+        // Cannot send CTS after N_WFTmax WAITs (9.7.5): give up and tell the peer at once.
+        parked_ = false;
+        overflow_owed_ = true;
+        overflow_due_since_ = now;
+        push_end(NResult::kWftOvrn, 0);
+      } else if (send_flow_control(FlowStatus::kWait, now, port)) {
+        ++waits_sent_;
+        parked_since_ = now;
+        next_wait_at_ = now + cfg_->wait_interval_us;
+      } else if (elapsed(now, parked_since_, cfg_->n_as_us)) {
+        parked_ = false;
+        push_end(NResult::kTimeoutA, 0);  // N_Ar for the WAIT
+      }
+    }
+  }
   if (overflow_owed_) {
     if (send_flow_control(FlowStatus::kOverflow, now, port) || elapsed(now, overflow_due_since_, cfg_->n_as_us))
-      overflow_owed_ = false;  // the reception was already reported as N_BUFFER_OVFLW
+      overflow_owed_ = false;  // the reception was already reported
   }
   if (state_ == RxState::kSendFlowControl) {
     if (send_flow_control(FlowStatus::kContinueToSend, now, port)) {
@@ -383,7 +453,11 @@ void Receiver::step(TimeUs now, can::Port& port) {
 
 TimeUs Receiver::next_wakeup() const {
   TimeUs t = kNever;
-  if (overflow_owed_) t = overflow_due_since_;
+  if (parked_) {
+    if (state_ != RxState::kComplete) t = 0;
+    else if ((parked_frame_[0] >> 4) == static_cast<uint8_t>(PciType::kFirst)) t = next_wait_at_;
+  }
+  if (overflow_owed_ && overflow_due_since_ < t) t = overflow_due_since_;
   if (state_ == RxState::kSendFlowControl && due_since_ < t) t = due_since_;
   if (state_ == RxState::kWaitConsecutive && cf_deadline_ + 1 < t) t = cf_deadline_ + 1;
   return t;

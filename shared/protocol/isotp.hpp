@@ -12,8 +12,9 @@
 // (TX_DL 12..64) with the SF_DL escape; the 32-bit FF_DL escape (messages > 4095 bytes); block size
 // and STmin both ways (including the 100..900 us codes); FC WAIT with an N_WFTmax limit; overflow
 // answered at the first frame (FC OVFLW); padding; one concurrent transfer per peer and direction.
-// Not supported: extended/mixed addressing, functional (0xDB) multi-frame (not allowed by the standard),
-// sending WAIT frames (a receiver whose buffer is still held answers OVFLW).
+// A receiver whose buffer still holds the previous message (not yet release()d) parks the next SF/FF
+// and answers an FF with FC WAIT until the buffer is free (then CTS), or OVFLW after N_WFTmax WAITs.
+// Not supported: extended/mixed addressing, functional addressing (0xDB).
 #pragma once
 
 #include <cstddef>
@@ -37,7 +38,7 @@ enum class NResult : uint8_t {
   kWrongSn,      // N_WRONG_SN: a consecutive frame with an unexpected sequence number
   kInvalidFs,    // N_INVALID_FS: a flow-control frame with an unknown flow status
   kUnexpPdu,     // N_UNEXP_PDU: a new SF/FF arrived during a reception (the old one is dropped)
-  kWftOvrn,      // N_WFT_OVRN: more FC WAIT frames than N_WFTmax
+  kWftOvrn,      // N_WFT_OVRN: more FC WAIT frames than N_WFTmax (received as sender / needed as receiver)
   kBufferOvflw,  // N_BUFFER_OVFLW: sender: the peer answered OVFLW; receiver: FF_DL did not fit
   kError,        // N_ERROR: a malformed frame inside a transfer (wrong CAN_DL), or the port failed
 };
@@ -57,7 +58,9 @@ struct Config {
   uint8_t pad_byte = 0xCC;     // ISO 15765-2 recommends 0xCC
   uint8_t block_size = 0;      // BS we announce as receiver (0 = the sender never waits again)
   uint8_t st_min = 0;          // STmin we announce, raw ISO code: 0x00..0x7F ms, 0xF1..0xF9 = 100..900 us
-  uint8_t max_wait_frames = 10;  // N_WFTmax: FC WAIT frames accepted in a row before N_WFT_OVRN
+  uint8_t max_wait_frames = 10;  // N_WFTmax: FC WAIT frames we send (receiver) or accept (sender) in a row
+  uint32_t wait_interval_us = 100000;  // receiver: one FC WAIT this often while the buffer is held
+                                       // (must stay well under the peer's N_Bs)
   uint32_t n_as_us = 1000000;  // N_As (and N_Ar): time for the port to accept a frame, ISO default 1 s
   uint32_t n_bs_us = 1000000;  // N_Bs: sender's wait for a flow-control frame, ISO default 1 s
   uint32_t n_cr_us = 1000000;  // N_Cr: receiver's wait for the next consecutive frame, ISO default 1 s
@@ -155,6 +158,10 @@ class Receiver {
   void fail(NResult r);
   void push_end(NResult r, size_t size);
   bool send_flow_control(FlowStatus fs, TimeUs now, can::Port& port) const;
+  void take_single(const uint8_t* data, size_t sf_dl, size_t off);
+  void take_first(const uint8_t* data, size_t can_dl, size_t ff_dl, size_t off, TimeUs now);
+  void park(const uint8_t* data, size_t can_dl, TimeUs now);
+  void unpark(TimeUs now);
 
   struct End {
     NResult result = NResult::kOk;
@@ -176,6 +183,13 @@ class Receiver {
   TimeUs cf_deadline_ = 0;
   bool overflow_owed_ = false;  // an FC OVFLW is owed for a first frame we cannot take
   TimeUs overflow_due_since_ = 0;
+  // A SF/FF that came while the buffer was held, taken once it is released.
+  bool parked_ = false;
+  uint8_t parked_frame_[64] = {};
+  size_t parked_len_ = 0;
+  TimeUs parked_since_ = 0;   // N_Ar for the WAIT frames
+  TimeUs next_wait_at_ = 0;
+  uint8_t waits_sent_ = 0;
   End ends_[kMaxEnds];
   size_t n_ends_ = 0;
   size_t first_end_ = 0;
@@ -223,7 +237,7 @@ class EndpointBase {
 
   // The oldest completed message not yet released (round robin over peers).
   bool next_message(RxMessage& out);
-  // Frees the peer's receive buffer for its next message (until then a new FF gets FC OVFLW).
+  // Frees the peer's receive buffer for its next message (until then a new FF is answered with FC WAIT).
   void release(NodeId peer);
   // Ended transfers, oldest first.
   bool poll_event(Event& out) { return events_.pop(out) == Status::kOk; }

@@ -512,26 +512,96 @@ TEST(IsoTpReceiver, OverflowIsAnsweredAtTheFirstFrame) {
   EXPECT_EQ(sent[0].data[0], 0x30);
 }
 
-TEST(IsoTpReceiver, HeldMessageMakesTheNextFirstFrameOverflow) {
-  Endpoint<1, 256> ep(kUs, classic());
+TEST(IsoTpReceiver, HeldMessageAnswersTheNextFirstFrameWithWait) {
+  Config c = classic();
+  c.wait_interval_us = 50 * kMs;
+  Endpoint<1, 256> ep(kUs, c);
   FakePort port;
   ep.on_frame(peer_frame({0x03, 9, 9, 9}), 0);
   ep.step(0, port);
   EXPECT_TRUE(port.take().empty());
-  ep.on_frame(peer_frame({0x10, 20, 0, 0, 0, 0, 0, 0}), 1);
+  ep.on_frame(peer_frame({0x10, 20, 1, 2, 3, 4, 5, 6}), 1);  // the SF above is still held
+  ep.step(1, port);
+  auto sent = port.take();
+  ASSERT_EQ(sent.size(), 1u);
+  EXPECT_EQ(bytes_of(sent[0]), (std::vector<uint8_t>{0x31, 0, 0, 0xCC, 0xCC, 0xCC, 0xCC, 0xCC}));
+  ep.step(50 * kMs, port);
+  EXPECT_TRUE(port.take().empty()) << "the next WAIT only after wait_interval";
+  ep.step(50 * kMs + 1, port);
+  sent = port.take();
+  ASSERT_EQ(sent.size(), 1u);
+  EXPECT_EQ(sent[0].data[0], 0x31);
+  RxMessage m;
+  ASSERT_TRUE(ep.next_message(m));
+  EXPECT_EQ(m.size, 3u);
+  EXPECT_EQ(m.data[0], 9);
+  ep.release(kPeer);
+  EXPECT_EQ(ep.next_wakeup(), 0u);
+  ep.step(60 * kMs, port);
+  sent = port.take();
+  ASSERT_EQ(sent.size(), 1u);
+  EXPECT_EQ(sent[0].data[0], 0x30) << "CTS once the buffer is free";
+  ep.on_frame(peer_frame({0x21, 7, 8, 9, 10, 11, 12, 13}), 61 * kMs);
+  ep.on_frame(peer_frame({0x22, 14, 15, 16, 17, 18, 19, 20}), 61 * kMs);
+  ep.step(61 * kMs, port);
+  ASSERT_TRUE(ep.next_message(m));
+  ASSERT_EQ(m.size, 20u);
+  EXPECT_EQ(m.data[0], 1);
+  EXPECT_EQ(m.data[19], 20);
+  EXPECT_TRUE(port.take().empty());
+  auto ev = events(ep);
+  ASSERT_EQ(ev.size(), 2u);
+  EXPECT_EQ(ev[0].result, NResult::kOk);
+  EXPECT_EQ(ev[1].result, NResult::kOk);
+}
+
+TEST(IsoTpReceiver, TooManyWaitsEndInOverflow) {
+  Config c = classic();
+  c.max_wait_frames = 2;
+  c.wait_interval_us = 10 * kMs;
+  Endpoint<1, 256> ep(kUs, c);
+  FakePort port;
+  ep.on_frame(peer_frame({0x03, 9, 9, 9}), 0);
+  ep.on_frame(peer_frame({0x10, 20, 1, 2, 3, 4, 5, 6}), 0);
+  std::vector<uint8_t> fcs;
+  for (TimeUs t = 0; t <= 100 * kMs; t += kMs) {
+    ep.step(t, port);
+    for (auto& f : port.take()) fcs.push_back(f.data[0]);
+  }
+  EXPECT_EQ(fcs, (std::vector<uint8_t>{0x31, 0x31, 0x32}));
+  auto ev = events(ep);
+  ASSERT_EQ(ev.size(), 2u);
+  EXPECT_EQ(ev[1].result, NResult::kWftOvrn);
+  RxMessage m;
+  ASSERT_TRUE(ep.next_message(m));
+  EXPECT_EQ(m.size, 3u);
+}
+
+TEST(IsoTpReceiver, SingleFrameWaitsForTheHeldMessage) {
+  Endpoint<1, 256> ep(kUs, classic());
+  FakePort port;
+  ep.on_frame(peer_frame({0x02, 1, 1}), 0);
+  ep.on_frame(peer_frame({0x02, 2, 2}), 0);
+  ep.step(0, port);
+  RxMessage m;
+  ASSERT_TRUE(ep.next_message(m));
+  EXPECT_EQ(m.data[0], 1);
+  ep.release(kPeer);
+  ep.step(1, port);
+  ASSERT_TRUE(ep.next_message(m));
+  EXPECT_EQ(m.data[0], 2);
+  EXPECT_TRUE(port.take().empty());
+}
+
+TEST(IsoTpReceiver, OversizedFirstFrameOverflowsEvenWhileHeld) {
+  Endpoint<1, 64> ep(kUs, classic());
+  FakePort port;
+  ep.on_frame(peer_frame({0x03, 9, 9, 9}), 0);
+  ep.on_frame(peer_frame({0x10, 65, 0, 0, 0, 0, 0, 0}), 1);
   ep.step(1, port);
   auto sent = port.take();
   ASSERT_EQ(sent.size(), 1u);
   EXPECT_EQ(sent[0].data[0], 0x32);
-  RxMessage m;
-  ASSERT_TRUE(ep.next_message(m));
-  EXPECT_EQ(m.size, 3u);
-  ep.release(kPeer);
-  ep.on_frame(peer_frame({0x10, 20, 0, 0, 0, 0, 0, 0}), 2);
-  ep.step(2, port);
-  sent = port.take();
-  ASSERT_EQ(sent.size(), 1u);
-  EXPECT_EQ(sent[0].data[0], 0x30);
 }
 
 TEST(IsoTpReceiver, NewFirstOrSingleFrameInterruptsAReception) {
