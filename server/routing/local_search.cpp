@@ -37,6 +37,8 @@ void LocalSearch::activate_ends(const RouteSet& rs, const Segment* s, int n) {
 bool LocalSearch::apply_if_better(RouteSet& rs, int ra, const Segment* sa, int na, int rb, const Segment* sb,
                                   int nb) {
   const double la = rs.compose_length(ra, sa, na);
+  // Cheap rejection: route A alone already above the old pair maximum cannot improve.
+  if (la > std::max(rs.length(ra), rs.length(rb))) return false;
   const double lb = rs.compose_length(rb, sb, nb);
   if (!improves(rs.length(ra), rs.length(rb), la, lb)) return false;
   auto qa = rs.compose_sequence(sa, na);

@@ -74,25 +74,6 @@ int RouteSet::longest_route() const {
   return best;
 }
 
-double RouteSet::segment_cost(const Segment& s) const {
-  if (s.a >= s.b) return 0.0;
-  const auto& p = s.reversed ? backward_[s.route] : forward_[s.route];
-  return p[s.b] - p[s.a];
-}
-
-double RouteSet::compose_length(int target, const Segment* segments, int count) const {
-  double total = 0.0;
-  int last = -1;
-  for (int i = 0; i < count; ++i) {
-    const Segment& s = segments[i];
-    if (s.a > s.b) continue;
-    if (last >= 0) total += cost_(last, segment_first(s));
-    total += segment_cost(s);
-    last = segment_last(s);
-  }
-  return total + closing_cost(target, last);
-}
-
 std::vector<int> RouteSet::compose_sequence(const Segment* segments, int count) const {
   std::vector<int> out;
   for (int i = 0; i < count; ++i) {

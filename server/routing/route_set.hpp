@@ -50,13 +50,29 @@ class RouteSet {
   int position_of(int node) const { return position_of_[node]; }
 
   // Cost of the arcs inside a segment, in its traversal direction.
-  double segment_cost(const Segment& s) const;
+  double segment_cost(const Segment& s) const {
+    if (s.a >= s.b) return 0.0;
+    const auto& p = s.reversed ? backward_[s.route] : forward_[s.route];
+    return p[s.b] - p[s.a];
+  }
   int segment_first(const Segment& s) const { return seq_[s.route][s.reversed ? s.b : s.a]; }
   int segment_last(const Segment& s) const { return seq_[s.route][s.reversed ? s.a : s.b]; }
 
   // Length of the route of vehicle `target` made of these segments in order (the first one starts at
   // the target's depot), including the return arc for closed tours.
-  double compose_length(int target, const Segment* segments, int count) const;
+  // Inline: this is the innermost call of the local search.
+  double compose_length(int target, const Segment* segments, int count) const {
+    double total = 0.0;
+    int last = -1;
+    for (int i = 0; i < count; ++i) {
+      const Segment& s = segments[i];
+      if (s.a > s.b) continue;
+      if (last >= 0) total += cost_(last, segment_first(s));
+      total += segment_cost(s);
+      last = segment_last(s);
+    }
+    return total + closing_cost(target, last);
+  }
   // The node sequence of that route.
   std::vector<int> compose_sequence(const Segment* segments, int count) const;
 

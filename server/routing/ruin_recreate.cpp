@@ -77,6 +77,8 @@ void RuinRecreate::recreate(RouteSet& rs, std::vector<int> removed, Rng& rng, st
     std::stable_sort(removed.begin(), removed.end(),
                      [&](int a, int b) { return far_first ? key[a] > key[b] : key[a] < key[b]; });
   }
+  // Blink test on raw 64-bit draws (cheaper than a real-valued draw per position).
+  const auto blink_threshold = static_cast<uint64_t>(params_.blink_rate * 18446744073709551616.0);
   for (int u : removed) {
     double current_max = rs.max_length();
     int best_r = -1;
@@ -86,7 +88,7 @@ void RuinRecreate::recreate(RouteSet& rs, std::vector<int> removed, Rng& rng, st
     for (int r = 0; r < rs.num_routes(); ++r) {
       const double len = rs.length(r);
       for (int p = 0; p <= rs.last_position(r); ++p) {
-        if (uniform(rng) < params_.blink_rate) continue;
+        if (rng() < blink_threshold) continue;
         const double delta = insertion_delta(rs, r, p, u);
         const double excess = std::max(0.0, len + delta - current_max);
         if (excess < best_excess || (excess == best_excess && delta < best_delta)) {
