@@ -3,7 +3,8 @@
 #include <gtest/gtest.h>
 #include <fcntl.h>
 
-#include <regex>
+#include <cctype>
+#include <sstream>
 #include <string>
 
 #include "tests/tools/process.hpp"
@@ -12,6 +13,23 @@ namespace muitare::testing {
 namespace {
 
 std::string bus_name(const char* what) { return "tt" + std::to_string(::getpid()) + what; }
+
+// "(ssssssssss.uuuuuu) IFACE ID#..." with a 3- or 8-digit upper-case hex id (no std::regex: GCC 12
+// warns inside it under the sanitizers).
+bool is_log_line(const std::string& line, const std::string& iface) {
+  if (line.size() < 21 || line[0] != '(' || line[11] != '.' || line[18] != ')' || line[19] != ' ') return false;
+  for (int i = 1; i < 18; ++i)
+    if (i != 11 && !std::isdigit(static_cast<unsigned char>(line[i]))) return false;
+  const std::string rest = line.substr(20);
+  if (rest.compare(0, iface.size() + 1, iface + " ") != 0) return false;
+  const std::string frame = rest.substr(iface.size() + 1);
+  const size_t hash = frame.find('#');
+  if (hash != 3 && hash != 8) return false;
+  for (size_t i = 0; i < hash; ++i)
+    if (!std::isxdigit(static_cast<unsigned char>(frame[i])) || std::islower(static_cast<unsigned char>(frame[i])))
+      return false;
+  return true;
+}
 
 bool have_log2asc() { return ::access("/usr/bin/log2asc", X_OK) == 0; }
 
@@ -59,12 +77,11 @@ TEST(CanTools, CansendToCandumpAndTheLogReadsInLog2asc) {
       << err;
   ASSERT_EQ(dump.wait(10000), 0) << dump.err();
   const std::string log = dump.out();
-  const std::regex line_re(R"(\(\d{10}\.\d{6}\) )" + name + R"( ([0-9A-F]{3}|[0-9A-F]{8})#.*)");
   std::istringstream lines(log);
   std::string line;
   std::vector<std::string> frames;
   while (std::getline(lines, line)) {
-    EXPECT_TRUE(std::regex_match(line, line_re)) << line;
+    EXPECT_TRUE(is_log_line(line, name)) << line;
     std::istringstream words(line);
     std::string t, iface, frame;
     words >> t >> iface >> frame;
@@ -157,13 +174,10 @@ TEST(VcanUp, FallsBackToTheUserspaceBusAndSaysSo) {
   }
   EXPECT_EQ(last, "bus:" + name + "\n");
   EXPECT_NE(out.find("started the userspace bus"), std::string::npos) << out;
-  const std::smatch m = [&] {
-    std::smatch r;
-    std::regex_search(out, r, std::regex(R"(pid (\d+))"));
-    return r;
-  }();
-  ASSERT_EQ(m.size(), 2u) << out;
-  const pid_t pid = static_cast<pid_t>(std::stoi(m[1]));
+  const size_t at = out.find("(pid ");
+  ASSERT_NE(at, std::string::npos) << out;
+  const pid_t pid = static_cast<pid_t>(std::atoi(out.c_str() + at + 5));
+  ASSERT_GT(pid, 1) << out;
   EXPECT_EQ(bus_socket_count(name), 1);
   // Running it again reuses the bus.
   ASSERT_EQ(run({"/bin/bash", script, name, "--build", build_dir()}, "vcan-up2", &out, &err), 0);
