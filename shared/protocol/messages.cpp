@@ -59,10 +59,11 @@ int32_t to_i16(float v, float step) { return wire::quantize(v, step, -32768, 327
 
 uint32_t yaw_code(float yaw) {
   if (!std::isfinite(yaw)) return 0;
-  double turns = static_cast<double>(yaw) / static_cast<double>(kTwoPi);
-  turns -= std::floor(turns);  // [0, 1)
-  const auto code = static_cast<int64_t>(std::nearbyint(turns * 4096.0));
-  return static_cast<uint32_t>(code & 0xFFF);
+  // In steps, then wrapped; single precision (no doubles on the MCU). |yaw| beyond ~2^11 turns loses
+  // resolution, far outside any angle an odometry filter keeps.
+  const float steps = std::nearbyint(yaw / kYawStep);
+  const float wrapped = steps - 4096.0f * std::floor(steps / 4096.0f);
+  return static_cast<uint32_t>(static_cast<int32_t>(wrapped)) & 0xFFFu;
 }
 
 bool within(float v, float limit) { return std::isfinite(v) && std::fabs(v) <= limit; }

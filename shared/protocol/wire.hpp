@@ -20,12 +20,14 @@ inline uint32_t get_u32(const uint8_t* p) { uint32_t v; std::memcpy(&v, p, 4); r
 inline uint64_t get_u64(const uint8_t* p) { uint64_t v; std::memcpy(&v, p, 8); return v; }
 inline float get_f32(const uint8_t* p) { float v; std::memcpy(&v, p, 4); return v; }
 
-// Rounds v / step to the nearest integer and saturates into [lo, hi]; NaN gives 0.
+// Rounds v / step to the nearest integer and saturates into [lo, hi]; NaN gives 0. Single precision on
+// purpose: the Cortex-M4 FPU has no doubles, and float division is exact enough (the error in v / step
+// is below 0.005 steps for |v / step| < 2^16).
 inline int32_t quantize(float v, float step, int32_t lo, int32_t hi) {
   if (std::isnan(v)) return 0;
-  const double q = std::nearbyint(static_cast<double>(v) / static_cast<double>(step));
-  if (q < lo) return lo;
-  if (q > hi) return hi;
+  const float q = std::nearbyint(v / step);
+  if (q < static_cast<float>(lo)) return lo;
+  if (q > static_cast<float>(hi)) return hi;
   return static_cast<int32_t>(q);
 }
 
