@@ -78,7 +78,11 @@ class Agent {
   void emergency_stop();
 
   // Runs the due tasks: link (CAN in/out), control (drive command), keyframe (send within budget).
+  // Call it at least every link period (2 ms by default); calling less often is safe but skips
+  // periods (TaskStats::late counts them) and slows ISO-TP transfers.
   void step(TimeUs now);
+  // When step() next has something to do: a lock-step simulator can advance its clock to it.
+  TimeUs next_due() const { return scheduler_.next_due(); }
 
   // --- Read-outs ---
   AgentState state() const;

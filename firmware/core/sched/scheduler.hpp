@@ -26,6 +26,13 @@ class Scheduler {
   void start(TimeUs now);
   void run_due(TimeUs now, TickSource* ticks);
 
+  // The earliest time a task is due (UINT64_MAX with no tasks): a simulator may jump its clock there.
+  TimeUs next_due() const {
+    TimeUs t = ~static_cast<TimeUs>(0);
+    for (size_t i = 0; i < n_; ++i)
+      if (tasks_[i].next_due < t) t = tasks_[i].next_due;
+    return t;
+  }
   size_t task_count() const { return n_; }
   const TaskStats& stats(size_t id) const { return tasks_[id].stats; }
 
