@@ -103,6 +103,11 @@ IcpResult align_point_to_plane(const std::vector<Eigen::Vector3f>& source, const
   if (src.empty()) return result;
 
   const double max_d2 = config.max_correspondence_m * config.max_correspondence_m;
+  const double inlier_d2 = config.inlier_distance_m * config.inlier_distance_m;
+  // Quality of the alignment, measured during the last iteration (the update that followed was below
+  // the convergence thresholds, so a separate pass would change nothing but cost one more search).
+  size_t inliers = 0;
+  double sq_sum = 0;
   const double k2 = config.kernel_scale_m * config.kernel_scale_m;
   Eigen::Isometry3d T = T_init;
   Eigen::Matrix<double, 6, 6> H = Eigen::Matrix<double, 6, 6>::Zero();
@@ -112,11 +117,18 @@ IcpResult align_point_to_plane(const std::vector<Eigen::Vector3f>& source, const
     H.setZero();
     Eigen::Matrix<double, 6, 1> b = Eigen::Matrix<double, 6, 1>::Zero();
     int pairs = 0;
+    inliers = 0;
+    sq_sum = 0;
     for (const auto& p : src) {
       const Eigen::Vector3d q = T * p;
       size_t j = 0;
       float d2 = 0;
-      if (!target.nearest(q.cast<float>(), &j, &d2) || d2 > max_d2) continue;
+      if (!target.nearest(q.cast<float>(), &j, &d2)) continue;
+      if (d2 <= inlier_d2) {
+        ++inliers;
+        sq_sum += d2;
+      }
+      if (d2 > max_d2) continue;
       const Eigen::Vector3d n = target.normals()[j].cast<double>();
       if (n.squaredNorm() < 0.5) continue;
       const double r = n.dot(q - target.points()[j].cast<double>());
@@ -146,16 +158,16 @@ IcpResult align_point_to_plane(const std::vector<Eigen::Vector3f>& source, const
       break;
     }
   }
-  // Quality of the final alignment.
-  const double inlier_d2 = config.inlier_distance_m * config.inlier_distance_m;
-  size_t inliers = 0;
-  double sq_sum = 0;
-  for (const auto& p : src) {
-    size_t j = 0;
-    float d2 = 0;
-    if (target.nearest((T * p).cast<float>(), &j, &d2) && d2 <= inlier_d2) {
-      ++inliers;
-      sq_sum += d2;
+  if (!converged) {  // no final small step: measure at the returned transform
+    inliers = 0;
+    sq_sum = 0;
+    for (const auto& p : src) {
+      size_t j = 0;
+      float d2 = 0;
+      if (target.nearest((T * p).cast<float>(), &j, &d2) && d2 <= inlier_d2) {
+        ++inliers;
+        sq_sum += d2;
+      }
     }
   }
   result.T_target_source = T;
@@ -171,6 +183,10 @@ IcpResult align_point_to_plane(const std::vector<Eigen::Vector3f>& source, const
                                const Eigen::Isometry3d& T_init, const IcpConfig& config) {
   const IcpTarget prepared(target, config.normal_neighbors);
   return align_point_to_plane(source, prepared, T_init, config);
+}
+
+std::vector<IcpStage> coarse_to_fine_stages(double v) {
+  return {{4 * v, 8 * v}, {2 * v, 4 * v}, {v, 2 * v}};
 }
 
 IcpResult align_coarse_to_fine(const std::vector<Eigen::Vector3f>& source, const std::vector<Eigen::Vector3f>& target,

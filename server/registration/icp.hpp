@@ -15,8 +15,8 @@ struct IcpConfig {
   double max_correspondence_m = 1.0;   // pairs farther apart are ignored
   double kernel_scale_m = 0.1;         // Cauchy kernel width on the point-to-plane residual
   int normal_neighbors = 10;           // k of the target normal estimate (PCA)
-  double convergence_translation_m = 1e-4;  // stop when an update moves less than this ...
-  double convergence_rotation_rad = 1e-5;   // ... and rotates less than this
+  double convergence_translation_m = 1e-3;  // stop when an update moves less than this ...
+  double convergence_rotation_rad = 1e-4;   // ... and rotates less than this (0.006 deg)
   double inlier_distance_m = 0.3;      // a source point is an inlier when its nearest target is closer
   int min_correspondences = 20;        // fewer valid pairs: not converged
 };
@@ -67,6 +67,9 @@ struct IcpStage {
   double voxel_m = 0.5;
   double max_correspondence_m = 1.0;
 };
+// The default schedule: 4x, 2x and 1x the final voxel, correspondence distance twice the stage's voxel.
+// On the real lidar pair a final voxel of 0.1 m gives the best accuracy (docs/merge.md).
+std::vector<IcpStage> coarse_to_fine_stages(double final_voxel_m);
 IcpResult align_coarse_to_fine(const std::vector<Eigen::Vector3f>& source,
                                const std::vector<Eigen::Vector3f>& target,
                                const Eigen::Isometry3d& T_init_target_source, const std::vector<IcpStage>& stages,

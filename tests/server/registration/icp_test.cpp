@@ -99,7 +99,7 @@ TEST(Icp, RealLidarPairFromIdentity) {
   const Eigen::Isometry3d T_ref(ref);
   IcpConfig cfg;
   const auto r = align_coarse_to_fine(src.points, tgt.points, Eigen::Isometry3d::Identity(),
-                                      {{1.0, 2.0}, {0.5, 1.0}, {0.25, 0.5}}, cfg);
+                                      coarse_to_fine_stages(0.1), cfg);
   ASSERT_TRUE(r.converged);
   const double t_err = (r.T_target_source.translation() - T_ref.translation()).norm();
   const double r_err = rot_err_deg(r.T_target_source, T_ref);
