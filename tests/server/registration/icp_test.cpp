@@ -83,9 +83,17 @@ TEST(VoxelDownsample, OneCentroidPerVoxel) {
 
 // The real scan pair (small_gicp's data): register from the identity, compare to the reference.
 TEST(Icp, RealLidarPairFromIdentity) {
-  const char* root = std::getenv("MUITARE_REFERENCE_DATA");
-  if (root == nullptr) GTEST_SKIP() << "MUITARE_REFERENCE_DATA is not set: real-pair registration not checked";
-  const std::filesystem::path dir = std::filesystem::path(root) / "lidar-pair";
+  // MUITARE_REFERENCE_DATA, else the CMake default beside the checkout (MUITARE_SOURCE_DIR/../shared/data):
+  // the ctest ENVIRONMENT list in cmake/muitare.cmake currently passes only its first variable.
+  std::filesystem::path root;
+  if (const char* r = std::getenv("MUITARE_REFERENCE_DATA")) {
+    root = r;
+  } else if (const char* src = std::getenv("MUITARE_SOURCE_DIR")) {
+    root = std::filesystem::path(src) / ".." / "shared" / "data";
+  } else {
+    GTEST_SKIP() << "neither MUITARE_REFERENCE_DATA nor MUITARE_SOURCE_DIR is set: real-pair registration not checked";
+  }
+  const std::filesystem::path dir = root / "lidar-pair";
   if (!std::filesystem::exists(dir / "source.ply")) GTEST_SKIP() << "no " << dir << "/source.ply: real pair absent";
   const auto src = read_cloud_file((dir / "source.ply").string());
   const auto tgt = read_cloud_file((dir / "target.ply").string());
