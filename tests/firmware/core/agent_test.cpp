@@ -77,7 +77,7 @@ struct Rig {
   void run(TimeUs until_us, bool server_alive = true, bool move = true) {
     for (; now <= until_us; now += 1000) {
       if (move) robot.integrate(drive.last_v, drive.last_w, 0.001f);
-      if (now % 10000 == 0) agent.on_odometry(robot.T_A_B(), now);
+      if (now % 10000 == 0 && feed_odometry) agent.on_odometry(robot.T_A_B(), now);
       if (now % 100000 == 0) {
         for (size_t i = 0; i < scan.size(); i += 400) agent.on_scan_chunk(scan.data() + i, 400, now);
         agent.on_end_of_scan(now);
@@ -94,6 +94,7 @@ struct Rig {
   Robot robot;
   std::vector<LidarPoint> scan;
   TimeUs now = 0;
+  bool feed_odometry = true;
 };
 
 protocol::Path make_path(uint32_t seq, std::vector<std::pair<float, float>> w, uint16_t session = kSession) {
@@ -507,6 +508,55 @@ TEST(CanDrive, SendsSequencedVelocityCommandsToTheDriveNode) {
   EXPECT_EQ(v.seq, 1u);
   EXPECT_TRUE(v.hold);
   EXPECT_EQ(drive.sent(), 2u);
+}
+
+}  // namespace
+}  // namespace muitare::firmware
+
+namespace muitare::firmware {
+namespace {
+
+TEST(Agent, StaleOdometryStopsTheRobot) {
+  AgentConfig c = base_config();
+  c.watchdog_us = 800'000;  // above the 500 ms heartbeat the server acks
+  auto rig = std::make_unique<Rig>(c);
+  rig->run(50000);
+  ASSERT_EQ(rig->server.send_path(make_path(1, {{0, 0}, {50, 0}}), rig->now), Status::kOk);
+  rig->run(1'000'000);
+  ASSERT_GT(rig->drive.last_v, 0.3f);
+  rig->feed_odometry = false;  // the odometry source dies
+  rig->run(1'900'000);
+  EXPECT_EQ(rig->agent.state(), AgentState::kWatchdogStop);
+  EXPECT_EQ(rig->drive.last_v, 0.0f);
+  EXPECT_EQ(rig->agent.counters().follower.odometry_timeouts, 1u);
+  EXPECT_EQ(rig->agent.counters().follower.watchdog_stops, 0u);  // the server is still there
+}
+
+TEST(Agent, KeyframesTravelOverClassicCanToo) {
+  AgentConfig c = base_config();
+  c.link.can_fd = false;
+  c.link.bandwidth_bytes_per_s = 200000;
+  auto rig = std::make_unique<Rig>(c);
+  rig->run(400000);
+  EXPECT_EQ(rig->agent.counters().keyframe.sent, 1u);
+  const size_t voxels = rig->agent.downsampler().voxel_count();
+  size_t total = 0;
+  for (auto& ch : rig->server.chunks) total += ch.points.size();
+  EXPECT_EQ(total, voxels);
+  EXPECT_EQ(rig->agent.counters().link.isotp_errors, 0u);
+}
+
+TEST(Agent, HeartbeatFlagsARejectedPath) {
+  AgentConfig c = base_config();
+  auto rig = std::make_unique<Rig>(c);
+  rig->run(600000);
+  ASSERT_FALSE(rig->server.heartbeats.empty());
+  EXPECT_EQ(rig->server.heartbeats.back().error_flags & protocol::kErrPathRejected, 0);
+  ASSERT_EQ(rig->server.send_path(make_path(1, {{0, 0}, {50, 0}}, kSession + 1), rig->now), Status::kOk);
+  rig->run(1'100'000);
+  EXPECT_NE(rig->server.heartbeats.back().error_flags & protocol::kErrPathRejected, 0);
+  rig->run(1'600'000);  // latched only until the next heartbeat
+  EXPECT_EQ(rig->server.heartbeats.back().error_flags & protocol::kErrPathRejected, 0);
 }
 
 }  // namespace
