@@ -74,6 +74,17 @@ class Agent {
   void on_end_of_scan(TimeUs stamp);
   // Base pose in the agent frame A_i (T_A_B). Implausible poses and time going backwards are rejected.
   void on_odometry(const Pose3f& T_A_B, TimeUs stamp);
+  // Feeds every chunk the source has ready (at most max_chunks); returns how many were taken.
+  size_t pump(LidarSource& source, size_t max_chunks = 16) {
+    size_t n = 0;
+    ScanChunk c;
+    while (n < max_chunks && source.next_chunk(c)) {
+      ++n;
+      if (c.count > 0) on_scan_chunk(c.points, c.count, c.stamp_us);
+      if (c.end_of_scan) on_end_of_scan(c.stamp_us);
+    }
+    return n;
+  }
   // Local emergency stop (a button, a bumper): latched like the CAN e-stop, released by the server.
   void emergency_stop();
 

@@ -3,7 +3,10 @@
 // the velocity-command CAN message to its drive controller, the MCU reads SysTick.
 #pragma once
 
+#include <cstddef>
 #include <cstdint>
+
+#include "shared/core/geometry.hpp"
 
 namespace muitare::firmware {
 
@@ -22,6 +25,31 @@ class TickSource {
  public:
   virtual ~TickSource() = default;
   virtual uint32_t now_ticks() = 0;  // wraps; differences are taken modulo 2^32
+};
+
+// The scheduling clock of a target (monotonic microseconds). The core never reads it: the main loop
+// of each target does and passes the time into Agent::step() and the inputs.
+class Clock {
+ public:
+  virtual ~Clock() = default;
+  virtual TimeUs now_us() = 0;
+};
+
+// One chunk of a scan as a lidar driver delivers it (points in the sensor frame S). The points stay
+// valid until the next next_chunk() call; the main loop hands them to Agent::on_scan_chunk() and, on
+// end_of_scan, calls Agent::on_end_of_scan().
+struct ScanChunk {
+  const LidarPoint* points = nullptr;
+  size_t count = 0;
+  TimeUs stamp_us = 0;      // time of the chunk's last point
+  bool end_of_scan = false; // this chunk completes the scan (it may hold no points)
+};
+
+class LidarSource {
+ public:
+  virtual ~LidarSource() = default;
+  // Non-blocking: true and a chunk when one is ready.
+  virtual bool next_chunk(ScanChunk& out) = 0;
 };
 
 }  // namespace muitare::firmware

@@ -561,3 +561,32 @@ TEST(Agent, HeartbeatFlagsARejectedPath) {
 
 }  // namespace
 }  // namespace muitare::firmware
+
+namespace muitare::firmware {
+namespace {
+
+TEST(Agent, PumpsALidarSource) {
+  struct Source : LidarSource {
+    std::vector<LidarPoint> pts;
+    int calls = 0;
+    bool next_chunk(ScanChunk& c) override {
+      if (calls >= 3) return false;
+      c.points = pts.data() + 100 * calls;
+      c.count = 100;
+      c.stamp_us = 1000 + static_cast<TimeUs>(calls);
+      c.end_of_scan = calls == 2;
+      ++calls;
+      return true;
+    }
+  } src;
+  src.pts = room_scan(4, 300);
+  auto rig = std::make_unique<Rig>(base_config());
+  rig->agent.on_odometry(Pose3f{}, 500);
+  EXPECT_EQ(rig->agent.pump(src), 3u);
+  EXPECT_EQ(rig->agent.counters().scan.points_in, 300u);
+  EXPECT_EQ(rig->agent.counters().scan.scans, 1u);
+  EXPECT_EQ(rig->agent.counters().keyframe.made, 1u);
+}
+
+}  // namespace
+}  // namespace muitare::firmware
