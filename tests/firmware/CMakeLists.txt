@@ -17,3 +17,9 @@ muitare_test(test_fw_agent
 # Golden vectors on the host and (when the ARM toolchain and QEMU are there) on the Cortex-M4 image.
 muitare_test(test_fw_golden SOURCES golden_test.cpp LIBS muitare_firmware_golden muitare_protocol TIMEOUT 900)
 muitare_embedded(test_fw_golden)  # the scenario is built without RTTI; UBSan vptr checks need it to match
+
+# The agent on the simulator's in-process bus.
+if(TARGET muitare_bus)
+  muitare_test(test_fw_membus SOURCES core/agent_membus_test.cpp LIBS muitare_firmware muitare_protocol muitare_bus)
+  muitare_embedded(test_fw_membus)
+endif()
