@@ -590,3 +590,25 @@ TEST(Agent, PumpsALidarSource) {
 
 }  // namespace
 }  // namespace muitare::firmware
+
+namespace muitare::firmware {
+namespace {
+
+TEST(Agent, OversizedMessagesAreRefusedAtTheFirstFrame) {
+  auto rig = std::make_unique<Rig>(base_config());
+  rig->run(50000);
+  static uint8_t big[3000];
+  for (size_t i = 0; i < sizeof big; ++i) big[i] = static_cast<uint8_t>(i);
+  big[0] = static_cast<uint8_t>(protocol::PayloadKind::kPath);
+  ASSERT_EQ(rig->server.send_raw(kNode, big, sizeof big, rig->now), Status::kOk);
+  rig->run(500000);
+  EXPECT_EQ(rig->agent.counters().follower.paths_accepted, 0u);
+  EXPECT_GE(rig->agent.counters().link.isotp_errors, 1u);  // answered FC OVFLW (N_BUFFER_OVFLW)
+  // And the link still works afterwards.
+  ASSERT_EQ(rig->server.send_path(make_path(1, {{0, 0}, {5, 0}}), rig->now), Status::kOk);
+  rig->run(700000);
+  EXPECT_EQ(rig->agent.counters().follower.paths_accepted, 1u);
+}
+
+}  // namespace
+}  // namespace muitare::firmware
