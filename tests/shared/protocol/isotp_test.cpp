@@ -821,5 +821,48 @@ TEST(IsoTpEndpoint, RandomTransfersBothWaysClassicAndFd) {
   }
 }
 
+TEST(IsoTpEndpoint, SlowReaderLosesNothing) {
+  // The agent sends chunks back to back; the server takes a message only every 30 ms, so each next FF
+  // meets a held buffer: FC WAIT, then CTS after release. Nothing may be lost or reordered.
+  Config c;
+  c.wait_interval_us = 20 * kMs;
+  Endpoint<1, 4096> server(kServerNode, c);
+  Endpoint<1, 4096> agent(1, c);
+  FakePort port;
+  Bus bus;
+  std::vector<std::vector<uint8_t>> sent;
+  std::vector<std::vector<uint8_t>> got;
+  std::mt19937 rng(5);
+  TimeUs now = 0, next_take = 0;
+  int waits = 0;
+  while (got.size() < 10 && now < 10'000 * kMs) {
+    if (sent.size() < 10 && !agent.tx_busy(kServerNode)) {
+      std::vector<uint8_t> m(100 + rng() % 3000);
+      for (auto& b : m) b = static_cast<uint8_t>(rng());
+      ASSERT_EQ(agent.send(kServerNode, m.data(), m.size(), now), Status::kOk);
+      sent.push_back(m);
+    }
+    agent.step(now, port);
+    server.step(now, port);
+    for (const can::Frame& f : port.sent)
+      if (f.data[0] == 0x31) ++waits;
+    bus.deliver(port, now, server, agent);
+    RxMessage m;
+    if (now >= next_take && server.next_message(m)) {
+      got.emplace_back(m.data, m.data + m.size);
+      server.release(m.peer);
+      next_take = now + 30 * kMs;
+    }
+    now += 500;
+  }
+  ASSERT_EQ(got.size(), 10u);
+  EXPECT_EQ(got, sent);
+  EXPECT_GT(waits, 0) << "the test must exercise FC WAIT";
+  for (auto* ep : std::initializer_list<EndpointBase*>{&server, &agent}) {
+    Event e;
+    while (ep->poll_event(e)) EXPECT_EQ(e.result, NResult::kOk) << to_string(e.result);
+  }
+}
+
 }  // namespace
 }  // namespace muitare::protocol::isotp
