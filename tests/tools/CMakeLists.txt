@@ -11,5 +11,11 @@ add_dependencies(test_tools_can muitare-canbus muitare-candump muitare-cansend)
 
 # Real vcan: the SocketCAN tests in a QEMU VM with Debian's kernel (or natively where vcan exists).
 # Exit status 77 (no qemu, no busybox-static, no kernel download) counts as skipped.
-add_test(NAME vcan_vm COMMAND ${CMAKE_SOURCE_DIR}/tools/vcan-vm/run ${CMAKE_BINARY_DIR})
-set_tests_properties(vcan_vm PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 400 LABELS "tools" RUN_SERIAL FALSE)
+# Not in sanitizer builds: their test programs cannot be linked statically (see tests/shared/bus).
+if(NOT MUITARE_SAN)
+  add_test(NAME vcan_vm COMMAND ${CMAKE_SOURCE_DIR}/tools/vcan-vm/run ${CMAKE_BINARY_DIR})
+  set_tests_properties(vcan_vm PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 400 LABELS "tools")
+endif()
+if(MUITARE_SAN)
+  target_compile_options(test_tools_can PRIVATE -fno-sanitize=vptr)  # see tests/shared/bus/CMakeLists.txt
+endif()

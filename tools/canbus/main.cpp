@@ -3,6 +3,8 @@
 // then prints what each client sent, got and lost.
 #include <signal.h>
 
+#include <atomic>
+
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
@@ -13,10 +15,13 @@
 
 namespace {
 
-muitare::bus::BusServer* g_server = nullptr;
+std::atomic<muitare::bus::BusServer*> g_server{nullptr};
+volatile sig_atomic_t g_signalled = 0;
 
 void on_signal(int) {
-  if (g_server != nullptr) g_server->request_stop();  // async-signal-safe: an atomic and a write()
+  g_signalled = 1;
+  muitare::bus::BusServer* s = g_server.load();
+  if (s != nullptr) s->request_stop();  // async-signal-safe: an atomic and a write()
 }
 
 int usage(const char* why) {
@@ -72,18 +77,20 @@ int main(int argc, char** argv) {
   bus::ErrorText error;
   if (bus::parse_bus_address(address, parsed, &error) != Status::kOk) return usage(error.c_str());
 
-  auto server = bus::BusServer::open(parsed.name, cfg, &error);
-  if (server == nullptr) {
-    std::fprintf(stderr, "muitare-canbus: %s\n", error.c_str());
-    return 2;
-  }
-  g_server = server.get();
+  // Handlers first: a signal that arrives while the bus opens still stops it cleanly.
   struct sigaction sa {};
   sa.sa_handler = on_signal;
   sigemptyset(&sa.sa_mask);
   sigaction(SIGINT, &sa, nullptr);
   sigaction(SIGTERM, &sa, nullptr);
   signal(SIGPIPE, SIG_IGN);
+  auto server = bus::BusServer::open(parsed.name, cfg, &error);
+  if (server == nullptr) {
+    std::fprintf(stderr, "muitare-canbus: %s\n", error.c_str());
+    return 2;
+  }
+  g_server = server.get();
+  if (g_signalled != 0) server->request_stop();
   std::fprintf(stderr, "muitare-canbus: bus:%s ready (queue %zu frames per client, %zu clients at most)\n",
                parsed.name, cfg.client_queue_frames, cfg.max_clients);
   const Status s = server->run();

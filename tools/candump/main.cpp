@@ -80,17 +80,17 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "muitare-candump: %s\n", error.c_str());
     return 1;
   }
-  auto port = bus::open_os_port(parsed, options, &error);
-  if (port == nullptr) {
-    std::fprintf(stderr, "muitare-candump: %s\n", error.c_str());
-    return 2;
-  }
   struct sigaction sa {};
   sa.sa_handler = on_signal;
   sigemptyset(&sa.sa_mask);
   sigaction(SIGINT, &sa, nullptr);
   sigaction(SIGTERM, &sa, nullptr);
   signal(SIGPIPE, SIG_DFL);
+  auto port = bus::open_os_port(parsed, options, &error);
+  if (port == nullptr) {
+    std::fprintf(stderr, "muitare-candump: %s\n", error.c_str());
+    return 2;
+  }
 
   const char* iface = bus::iface_label(parsed);
   unsigned long long printed = 0;
