@@ -6,6 +6,9 @@
 namespace muitare::routing {
 namespace {
 
+// Route sums of costs up to this stay far from overflow for any n that fits in memory.
+constexpr double kMaxCost = 1e100;
+
 ProblemCheck invalid(std::string message) { return {SolveStatus::kInvalidInput, std::move(message)}; }
 
 }  // namespace
@@ -32,8 +35,8 @@ ProblemCheck check_problem(const Problem& p) {
     for (size_t j = 0; j < n; ++j) {
       if (i == j) continue;
       const double c = p.cost[i * n + j];
-      if (std::isnan(c) || std::isinf(c) || c < 0) {
-        const char* what = std::isnan(c) ? "NaN" : (std::isinf(c) ? "infinite" : "negative");
+      if (std::isnan(c) || std::isinf(c) || c < 0 || c > kMaxCost) {
+        const char* what = std::isnan(c) ? "NaN" : (std::isinf(c) ? "infinite" : (c < 0 ? "negative" : "above 1e100"));
         return invalid("cost from " + std::to_string(i) + " to " + std::to_string(j) + " is " + what +
                        " (leave unreachable nodes out of the problem)");
       }

@@ -17,7 +17,18 @@ SearchContext make_context(CostView cost, const std::vector<int>& customers, boo
       if (v != u) list.push_back(v);
     }
     auto proximity = [&](int v) { return std::min(cost(u, v), cost(v, u)); };
-    std::stable_sort(list.begin(), list.end(), [&](int a, int b) { return proximity(a) < proximity(b); });
+    auto closer = [&](int a, int b) {
+      const double pa = proximity(a);
+      const double pb = proximity(b);
+      return pa < pb || (pa == pb && a < b);
+    };
+    // Only the nearest kNearListSize are ever used; keeping them short bounds memory at large n.
+    if (list.size() > static_cast<size_t>(kNearListSize)) {
+      std::partial_sort(list.begin(), list.begin() + kNearListSize, list.end(), closer);
+      list.resize(kNearListSize);
+    } else {
+      std::sort(list.begin(), list.end(), closer);
+    }
   }
   return ctx;
 }

@@ -24,10 +24,14 @@ class Deadline {
   bool bounded_ = false;
 };
 
+// Length of the per-node neighbour lists: the local search reads the first `granularity` (10) entries,
+// the ruin step walks further to find strings in several routes.
+constexpr int kNearListSize = 64;
+
 struct SearchContext {
   CostView cost;
   std::vector<int> customers;                 // every customer node
-  std::vector<std::vector<int>> near;         // per node: customers sorted by cost from it (all of them)
+  std::vector<std::vector<int>> near;         // per node: the nearest kNearListSize customers, nearest first
   int granularity = 10;                       // local search looks at the first `granularity` of near[u]
   bool nonempty_routes = false;               // every vehicle must keep at least one customer
 };

@@ -3,15 +3,18 @@
 //   BENCH routing.gap.<instance>.m<M> <pct> %       (mean over seeds)
 //   BENCH routing.gap_mean.le100_100ms <pct> %      (instances <= 100 nodes, m in {3,5,7,10})
 //   BENCH routing.gap_mean.150to318_1s <pct> %      (instances of 150-318 nodes, every m)
-//   BENCH routing.explore.n<N>.k<K>.t<T>ms.gap <pct> %   (open paths from K distinct depots, slightly
-//         asymmetric costs, as the global planner uses it: gap of a T ms solve to a 2 s solve)
-//   BENCH routing.explore.n<N>.k<K>.t<T>ms.ms <ms> ms    (median wall time of that solve)
-//   BENCH routing.replan.n120.k3.t15ms.{cold,warm}.gap <pct> %  (replanning after 5 of 120 cells changed:
-//         15 ms from scratch vs 15 ms warm-started from the previous plan, gap to a 2 s solve)
+//   BENCH routing.explore.n<N>.k<K>.it<I>.gap <pct> %     (open paths from K distinct depots, slightly
+//         asymmetric costs, as the global planner uses it: gap of an I-iteration solve to a 4000-iteration one)
+//   BENCH routing.explore.n<N>.k<K>.it<I>.cpu_ms <ms> ms  (median thread CPU time of that solve)
+//   BENCH routing.replan.n120.k3.it50.{cold,warm}.gap <pct> %  (replanning after 5 of 120 cells changed:
+//         50 iterations from scratch vs warm-started from the previous plan, gap to a 4000-iteration solve)
+// The explore and replan cases use iteration budgets and CPU time, not wall-clock limits, so that their
+// figures do not depend on how loaded the (shared) machine is.
 // Data: --data DIR or $MUITARE_REFERENCE_DATA (DIR/mtsp/best-known-minmax.csv and DIR/mtsp/instances).
 #include <algorithm>
 #include <cmath>
 #include <cstdlib>
+#include <ctime>
 #include <fstream>
 #include <iostream>
 #include <map>
@@ -47,17 +50,29 @@ bool wanted(const std::string& only, const std::string& name) {
 
 muitare::routing::Problem explore_like(int cells, int agents, uint64_t seed);
 
+double thread_cpu_ms() {
+  timespec t{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
+  return t.tv_sec * 1e3 + t.tv_nsec / 1e6;
+}
+
+// Solves with an iteration budget (the clock limit is only a safety net).
+muitare::routing::Solution solve_iterations(muitare::routing::Problem p, int iterations) {
+  p.max_iterations = iterations;
+  p.time_limit_ms = 60000;
+  return muitare::routing::solve(p);
+}
+
 // The global planner replans about once a second; between two calls a few cells get explored and a few
 // new ones appear. Model: 5 cells of the previous problem are replaced by new ones (same node ids).
 void replan_bench(const std::string& only) {
-  const std::string base = "routing.replan.n120.k3.t15ms";
+  const std::string base = "routing.replan.n120.k3.it50";
   if (!only.empty() && !wanted(only, base)) return;
   const int instances = 5;
   double cold_gap = 0, warm_gap = 0;
   for (int i = 0; i < instances; ++i) {
-    auto before = explore_like(120, 3, 300 + i);
-    before.time_limit_ms = 1000;
-    const auto previous = muitare::routing::solve(before);
+    const auto before = explore_like(120, 3, 300 + i);
+    const auto previous = solve_iterations(before, 2000);
     auto after = explore_like(120, 3, 300 + i);
     const auto fresh = explore_like(120, 3, 900 + i);
     const int n = after.num_nodes;
@@ -68,11 +83,8 @@ void replan_bench(const std::string& only) {
         if (replaced[a] || replaced[b]) after.cost[a * n + b] = fresh.cost[a * n + b];
       }
     }
-    auto reference = after;
-    reference.time_limit_ms = 2000;
-    const double ref = muitare::routing::solve(reference).minmax_cost;
+    const double ref = solve_iterations(after, 4000).minmax_cost;
     auto cold = after;
-    cold.time_limit_ms = 15;
     auto warm = cold;
     for (const auto& route : previous.routes) {
       warm.warm_start.emplace_back();
@@ -80,8 +92,8 @@ void replan_bench(const std::string& only) {
         if (!replaced[u]) warm.warm_start.back().push_back(u);
       }
     }
-    cold_gap += 100.0 * (muitare::routing::solve(cold).minmax_cost - ref) / ref;
-    warm_gap += 100.0 * (muitare::routing::solve(warm).minmax_cost - ref) / ref;
+    cold_gap += 100.0 * (solve_iterations(cold, 50).minmax_cost - ref) / ref;
+    warm_gap += 100.0 * (solve_iterations(warm, 50).minmax_cost - ref) / ref;
   }
   std::cout << "BENCH " << base << ".cold.gap " << cold_gap / instances << " %\n";
   std::cout << "BENCH " << base << ".warm.gap " << warm_gap / instances << " %\n";
@@ -126,24 +138,21 @@ void explore_bench(const std::string& only) {
     std::vector<double> reference;
     for (int i = 0; i < instances; ++i) {
       problems.push_back(explore_like(c.cells, c.agents, 100 + i));
-      auto ref = problems.back();
-      ref.time_limit_ms = 2000;
-      reference.push_back(muitare::routing::solve(ref).minmax_cost);
+      reference.push_back(solve_iterations(problems.back(), 4000).minmax_cost);
     }
-    for (int t : {5, 15, 50}) {
+    for (int iterations : {10, 50, 200}) {
       double gap = 0;
       std::vector<double> ms;
       for (int i = 0; i < instances; ++i) {
-        auto p = problems[i];
-        p.time_limit_ms = t;
-        const auto sol = muitare::routing::solve(p);
+        const double t0 = thread_cpu_ms();
+        const auto sol = solve_iterations(problems[i], iterations);
+        ms.push_back(thread_cpu_ms() - t0);
         gap += 100.0 * (sol.minmax_cost - reference[i]) / reference[i];
-        ms.push_back(sol.ms);
       }
       std::sort(ms.begin(), ms.end());
-      const std::string name = base + ".t" + std::to_string(t) + "ms";
+      const std::string name = base + ".it" + std::to_string(iterations);
       std::cout << "BENCH " << name << ".gap " << gap / instances << " %\n";
-      std::cout << "BENCH " << name << ".ms " << ms[ms.size() / 2] << " ms\n";
+      std::cout << "BENCH " << name << ".cpu_ms " << ms[ms.size() / 2] << " ms\n";
       std::cout.flush();
     }
   }

@@ -132,6 +132,14 @@ TEST(RoutingSolve, RespectsTheTimeLimit) {
   EXPECT_LT(s.ms, 50 + 250);  // generous: the machine is shared; the search checks the clock every step
 }
 
+TEST(RoutingSolve, LargeProblemStaysFeasibleAndBounded) {
+  Problem p = euclidean_problem(1500, {0, 1, 2, 3, 4}, false, 12);
+  p.time_limit_ms = 100;
+  const Solution s = solve(p);
+  expect_feasible(p, s);
+  EXPECT_LT(s.ms, 3000);  // construction is O(n^2); the search stops at the deadline
+}
+
 TEST(RoutingSolve, ZeroTimeLimitStillGivesAFeasiblePlan) {
   Problem p = euclidean_problem(80, {0, 1}, false, 4);
   p.time_limit_ms = 0;
@@ -187,7 +195,7 @@ TEST(RoutingSolveBadInput, NoVehicles) {
 }
 
 TEST(RoutingSolveBadInput, BadCostValues) {
-  for (double bad : {std::nan(""), std::numeric_limits<double>::infinity(), -1.0}) {
+  for (double bad : {std::nan(""), std::numeric_limits<double>::infinity(), -1.0, 1e300}) {
     Problem p = euclidean_problem(15, {0, 1}, false, 1);
     p.cost[3 * 15 + 7] = bad;
     const Solution s = solve(p);
