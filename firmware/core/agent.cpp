@@ -87,6 +87,7 @@ Status Agent::init(const AgentConfig& cfg, TimeUs now) {
   mode_ = cfg.auto_start ? Mode::kExploring : Mode::kIdle;
   init_time_ = now;
   next_heartbeat_ = now;
+  next_pose_ = now;
   heartbeat_counter_ = 0;
   have_control_ = false;
   last_command_ = VelocityCommand{};
@@ -198,6 +199,18 @@ void Agent::run_link(TimeUs now) {
     send_heartbeat(now);
     next_heartbeat_ += cfg_.link.heartbeat_period_us;
     if (next_heartbeat_ <= now) next_heartbeat_ = now + cfg_.link.heartbeat_period_us;
+  }
+  if (cfg_.link.pose_period_us != 0 && have_odom_ && now >= next_pose_) {
+    // The cheap "where is it now" for the server's planner (keyframes carry the exact pose).
+    protocol::OdometryPose pose;
+    pose.x = T_A_B_.t.x;
+    pose.y = T_A_B_.t.y;
+    pose.z = T_A_B_.t.z;
+    pose.yaw = yaw_of(T_A_B_.q);
+    pose.stamp_ms = static_cast<uint32_t>(odom_stamp_ / 1000u);
+    link_.send_pose(port_, pose, counters_.link);
+    next_pose_ += cfg_.link.pose_period_us;
+    if (next_pose_ <= now) next_pose_ = now + cfg_.link.pose_period_us;
   }
 }
 

@@ -7,7 +7,7 @@
 //                     on_odometry) ─► quantize (int16 cm) ─► KeyframeOutbox (bounded, stale dropping)
 //   keyframe task ─► TokenBucket (bandwidth budget) ─► ServerLink: keyframe chunks over ISO-TP to node 0
 //   link task     ◄─ ServerLink: paths (ISO-TP), control commands (e-stop / release), server liveness;
-//                 ─► heartbeat at a fixed rate
+//                 ─► heartbeat and OdometryPose at fixed rates
 //   control task  ─► PathFollower (pure pursuit) ─► Drive::command(v, w); zero on watchdog / e-stop /
 //                     no path / stale odometry
 //
@@ -141,6 +141,7 @@ class Agent {
   Mode mode_ = Mode::kIdle;
   TimeUs init_time_ = 0;
   TimeUs next_heartbeat_ = 0;
+  TimeUs next_pose_ = 0;
   uint8_t heartbeat_counter_ = 0;
   AgentCounters counters_at_heartbeat_{};
   LinkInbox inbox_;

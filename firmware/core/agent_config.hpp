@@ -32,6 +32,7 @@ struct LinkConfig {
   uint32_t bandwidth_bytes_per_s = 20'000;  // token-bucket rate for keyframe payload bytes
   uint32_t burst_bytes = 4'000;             // bucket depth
   TimeUs heartbeat_period_us = 500'000;     // 2 Hz heartbeat
+  TimeUs pose_period_us = 100'000;          // 10 Hz OdometryPose to the server (0 = never)
   bool can_fd = true;                       // CAN FD frames (64 B) or classic (8 B)
 };
 

@@ -60,6 +60,7 @@ struct LinkCounters {
   uint32_t frames_tx = 0;
   uint32_t tx_failures = 0;         // the port refused a frame (no space / error)
   uint32_t heartbeats_sent = 0;
+  uint32_t poses_sent = 0;          // OdometryPose messages
   uint32_t isotp_errors = 0;        // ISO-TP aborts (timeouts, wrong sequence, overflow)
 };
 

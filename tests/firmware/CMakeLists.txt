@@ -6,7 +6,7 @@ muitare_test(test_fw_core
     core/scheduler_test.cpp
     core/keyframe_test.cpp
     core/fw_math_test.cpp
-  LIBS muitare_firmware)
+  LIBS muitare_firmware muitare_protocol)
 muitare_embedded(test_fw_core)
 
 # The whole agent against a fake server; its own binary because it interposes malloc.

@@ -137,6 +137,11 @@ void ServerLink::send_heartbeat(can::Port& port, const protocol::Heartbeat& hb, 
   ++c.heartbeats_sent;
 }
 
+void ServerLink::send_pose(can::Port& port, const protocol::OdometryPose& pose, LinkCounters& c) {
+  send_single(port, protocol::encode(pose, node_, protocol::kServerNode), c);
+  ++c.poses_sent;
+}
+
 void ServerLink::send_ack(can::Port& port, const protocol::Ack& ack, TimeUs, LinkCounters& c) {
   send_single(port, protocol::encode(ack, node_, protocol::kServerNode), c);
 }

@@ -49,6 +49,7 @@ class ServerLink {
   static size_t chunk_bytes(const KeyframeRecord& kf, uint16_t index);
 
   void send_heartbeat(can::Port& port, const protocol::Heartbeat& hb, TimeUs now, LinkCounters& c);
+  void send_pose(can::Port& port, const protocol::OdometryPose& pose, LinkCounters& c);
   void send_ack(can::Port& port, const protocol::Ack& ack, TimeUs now, LinkCounters& c);
 
   const protocol::isotp::Counters& isotp_counters() const { return isotp_.counters(); }

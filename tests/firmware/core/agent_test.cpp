@@ -612,3 +612,22 @@ TEST(Agent, OversizedMessagesAreRefusedAtTheFirstFrame) {
 
 }  // namespace
 }  // namespace muitare::firmware
+
+namespace muitare::firmware {
+namespace {
+
+TEST(Agent, ReportsItsPoseAtTenHertz) {
+  auto rig = std::make_unique<Rig>(base_config());
+  rig->run(50000);
+  ASSERT_EQ(rig->server.send_path(make_path(1, {{0, 0}, {3, 0}, {3, 3}}), rig->now), Status::kOk);
+  rig->run(5'000'000);
+  const auto& poses = rig->server.poses;
+  EXPECT_GE(poses.size(), 49u);
+  EXPECT_LE(poses.size(), 51u);
+  EXPECT_NEAR(poses.back().x, rig->robot.pose.x, 0.02f);
+  EXPECT_NEAR(poses.back().y, rig->robot.pose.y, 0.02f);
+  EXPECT_EQ(rig->agent.counters().link.poses_sent, poses.size());
+}
+
+}  // namespace
+}  // namespace muitare::firmware

@@ -2,12 +2,15 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstring>
 #include <random>
+#include <vector>
 
 #include "firmware/core/keyframe/keyframe_outbox.hpp"
 #include "firmware/core/keyframe/keyframe_record.hpp"
 #include "firmware/core/keyframe/keyframe_selector.hpp"
 #include "firmware/core/link/token_bucket.hpp"
+#include "shared/protocol/keyframe_codec.hpp"
 
 namespace muitare::firmware {
 namespace {
@@ -69,11 +72,29 @@ TEST(Quantization, ErrorWithinTheStatedBound) {
 }
 
 TEST(Quantization, TheProtocolEncoderReproducesOurCentimetresExactly) {
-  // The link dequantizes to float and the protocol codec rounds (in double) again: it must give back
-  // the same integer for every int16 value, or points would shift by a centimetre.
-  for (int q = -32767; q <= 32767; ++q) {
-    const float m = dequantize_axis(static_cast<int16_t>(q));
-    ASSERT_EQ(std::nearbyint(static_cast<double>(m) / static_cast<double>(0.01f)), q);
+  // The link dequantizes to float and the protocol codec rounds again: it must give back the same
+  // integer for every int16 value, or points would shift by a centimetre. Through the public codec.
+  std::vector<Vec3f> pts(config::kPointsPerChunk);
+  std::vector<uint8_t> buf(protocol::keyframe_chunk_bytes(config::kPointsPerChunk));
+  protocol::KeyframeChunkHeader h;
+  h.agent = 1;
+  h.session = 1;
+  for (int base = -32767; base <= 32767; base += static_cast<int>(config::kPointsPerChunk)) {
+    size_t n = 0;
+    for (; n < config::kPointsPerChunk && base + static_cast<int>(n) <= 32767; ++n) {
+      const float m = dequantize_axis(static_cast<int16_t>(base + static_cast<int>(n)));
+      pts[n] = Vec3f{m, -m, m};
+    }
+    const auto enc = protocol::encode_keyframe_chunk(h, pts.data(), n, buf.data(), buf.size());
+    ASSERT_TRUE(enc.ok());
+    protocol::KeyframeChunkView v;
+    ASSERT_EQ(protocol::decode_keyframe_chunk(buf.data(), *enc, v), Status::kOk);
+    for (size_t i = 0; i < n; ++i) {
+      int16_t q[3];
+      std::memcpy(q, v.points + 6 * i, 6);
+      ASSERT_EQ(q[0], base + static_cast<int>(i));
+      ASSERT_EQ(q[1], -(base + static_cast<int>(i)));
+    }
   }
 }
 

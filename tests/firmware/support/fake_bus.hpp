@@ -93,6 +93,9 @@ class FakeServer {
             port_.send(protocol::encode(a, protocol::kServerNode, id.src), 0);
           }
         }
+      } else if (id.type == protocol::MsgType::kOdometryPose) {
+        protocol::OdometryPose pose;
+        if (protocol::decode(f, pose) == Status::kOk) poses.push_back(pose);
       } else if (id.type == protocol::MsgType::kAck) {
         protocol::Ack a;
         if (protocol::decode(f, a) == Status::kOk) acks.push_back(a);
@@ -143,6 +146,7 @@ class FakeServer {
   std::vector<Chunk> chunks;
   std::vector<protocol::Heartbeat> heartbeats;
   std::vector<protocol::Ack> acks;
+  std::vector<protocol::OdometryPose> poses;
   uint32_t bad_messages = 0;
   bool ack_heartbeats = true;
 
