@@ -4,3 +4,6 @@ muitare_test(merge_unit_test
 muitare_test(merge_engine_test SOURCES merge_engine_test.cpp merge_state_machine_test.cpp LIBS muitare_merge)
 add_executable(bench-merge bench_merge.cpp)
 target_link_libraries(bench-merge PRIVATE muitare_merge muitare_cloud_file)
+if(TARGET muitare_merge_replay)
+  muitare_test(merge_replay_test SOURCES merge_replay_test.cpp LIBS muitare_merge_replay)
+endif()
