@@ -13,3 +13,8 @@ add_library(muitare_bus STATIC
   userspace/userspace_port.cpp)
 target_link_libraries(muitare_bus PUBLIC muitare_shared_core)
 muitare_embedded(muitare_bus)
+# Sanitizer builds only: emit RTTI so that RTTI-enabled users (server, sim, tests) link under UBSan's
+# vptr check, which needs the typeinfo of the bus classes. Release builds stay without RTTI.
+if(MUITARE_SAN)
+  target_compile_options(muitare_bus PRIVATE -frtti)
+endif()

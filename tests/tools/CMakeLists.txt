@@ -16,6 +16,3 @@ if(NOT MUITARE_SAN)
   add_test(NAME vcan_vm COMMAND ${CMAKE_SOURCE_DIR}/tools/vcan-vm/run ${CMAKE_BINARY_DIR})
   set_tests_properties(vcan_vm PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 400 LABELS "tools")
 endif()
-if(MUITARE_SAN)
-  target_compile_options(test_tools_can PRIVATE -fno-sanitize=vptr)  # see tests/shared/bus/CMakeLists.txt
-endif()

@@ -27,12 +27,3 @@ if(TARGET muitare_protocol)
   endif()
 endif()
 
-# UBSan's vptr check needs the typeinfo of the bus classes, which muitare_bus (no RTTI, embedded style)
-# does not emit: turn that one check off in these RTTI-enabled test programs.
-if(MUITARE_SAN)
-  foreach(t test_shared_bus test_shared_bus_socketcan test_shared_bus_isotp_kernel)
-    if(TARGET ${t})
-      target_compile_options(${t} PRIVATE -fno-sanitize=vptr)
-    endif()
-  endforeach()
-endif()
