@@ -8,6 +8,7 @@
 #include <filesystem>
 #include <fstream>
 #include <string>
+#include <algorithm>
 
 #include "server/merge/ring_key_index.hpp"
 #include "server/merge/scan_context.hpp"
@@ -161,6 +162,66 @@ int main(int argc, char** argv) {
       emit("real_pair_ms", ms, "ms");
       emit("real_pair_inlier_ratio", r.inlier_ratio, "ratio");
     }
+  }
+
+  // Place recognition on the synthetic garage: agent 2's keyframes queried against agent 1's (open loop,
+  // the overlap scenario's routes). A query is a true match when the retrieved keyframe is within 3 m.
+  if (wanted("pr.")) {
+    auto sc = test::overlap_scenario();
+    std::vector<std::vector<ScanContext>> desc(2);
+    std::vector<std::vector<Eigen::Vector3d>> pos_W(2);
+    std::vector<RingKeyIndex> index;
+    index.emplace_back(sc_cfg.rings);
+    for (size_t k = 0; k < 2; ++k) {
+      auto& a = sc.agents[k];
+      a.pos_W = a.T_W_A.translation().head<2>();
+      a.yaw_W = std::atan2(a.T_W_A.linear()(1, 0), a.T_W_A.linear()(0, 0));
+      for (int step = 0; step < 400 && a.route_next < a.route_W.size(); ++step) {
+        a.step(0.5, nullptr);
+        if (!a.keyframe_due()) continue;
+        const auto kf = a.make_keyframe(sc.world, sc.lidar, step * 0.5, rng);
+        desc[k].push_back(make_scan_context(kf.points_S, sc_cfg));
+        pos_W[k].push_back((a.T_W_A * kf.T_A_S).translation());
+        if (k == 0) index[0].add(desc[0].back().ring_key);
+      }
+    }
+    struct Q {
+      double d;
+      bool correct;
+    };
+    std::vector<Q> qs;
+    int positives = 0;
+    for (size_t i = 0; i < desc[1].size(); ++i) {
+      bool has_true = false;
+      for (const auto& p : pos_W[0]) has_true = has_true || (p - pos_W[1][i]).norm() < 3.0;
+      positives += has_true ? 1 : 0;
+      double best = 2;
+      size_t best_j = 0;
+      for (const auto& [j, d2] : index[0].nearest(desc[1][i].ring_key, 5)) {
+        const auto m = compare(desc[1][i], desc[0][j]);
+        if (m.distance < best) {
+          best = m.distance;
+          best_j = j;
+        }
+      }
+      qs.push_back({best, (pos_W[0][best_j] - pos_W[1][i]).norm() < 3.0});
+    }
+    std::sort(qs.begin(), qs.end(), [](const Q& a, const Q& b) { return a.d < b.d; });
+    int tp = 0, fp = 0;
+    double recall_at_full_precision = 0;
+    for (const auto& q : qs) {
+      (q.correct ? tp : fp) += 1;
+      if (fp == 0 && positives > 0) recall_at_full_precision = static_cast<double>(tp) / positives;
+    }
+    int tp_t = 0, fp_t = 0;
+    for (const auto& q : qs) {
+      if (q.d < MergeConfig{}.match_distance) (q.correct ? tp_t : fp_t) += 1;
+    }
+    emit("pr.garage.queries", static_cast<double>(qs.size()), "count");
+    emit("pr.garage.positives", positives, "count");
+    emit("pr.garage.recall_at_100_precision", recall_at_full_precision, "ratio");
+    emit("pr.garage.precision_at_match_distance", tp_t + fp_t > 0 ? static_cast<double>(tp_t) / (tp_t + fp_t) : 1.0, "ratio");
+    emit("pr.garage.recall_at_match_distance", positives > 0 ? static_cast<double>(tp_t) / positives : 0.0, "ratio");
   }
 
   // Closed-loop merging in the synthetic worlds, per strategy.
