@@ -202,16 +202,25 @@ Status GoldenScenario::run(EmitFn emit, ScenarioTiming* timing) {
       server_end_.send(protocol::encode(cmd, protocol::kServerNode, kAgentNode), 0);
     }
     if (t == 20000) {
+      // Four corners, densified to 0.25 m as a planner's path would be (the follower's per-step cost
+      // grows with the vertices within braking distance).
       static const float kWay[][2] = {{0.0f, 0.0f}, {2.5f, 0.0f}, {2.5f, 1.5f}, {0.5f, 2.0f}};
       protocol::Path p;
       p.agent = kAgentNode;
       p.session = kSession;
       p.sequence = 1;
-      p.waypoint_count = 4;
-      for (uint16_t i = 0; i < 4; ++i) p.waypoints[i] = protocol::Waypoint{kWay[i][0], kWay[i][1], 0.0f, 0};
-      uint8_t buf[protocol::path_bytes(4)];
-      const Result<size_t> n = protocol::encode_path(p, buf, sizeof buf);
-      if (n.ok()) server_iso_.send(kAgentNode, buf, *n, t);
+      uint16_t n = 0;
+      for (uint16_t i = 0; i + 1 < 4; ++i)
+        for (uint16_t k = 0; k < 8; ++k) {
+          const float u = static_cast<float>(k) / 8.0f;
+          p.waypoints[n++] = protocol::Waypoint{kWay[i][0] + u * (kWay[i + 1][0] - kWay[i][0]),
+                                                kWay[i][1] + u * (kWay[i + 1][1] - kWay[i][1]), 0.0f, 0};
+        }
+      p.waypoints[n++] = protocol::Waypoint{kWay[3][0], kWay[3][1], 0.0f, 0};
+      p.waypoint_count = n;
+      uint8_t buf[protocol::path_bytes(25)];
+      const Result<size_t> bytes = protocol::encode_path(p, buf, sizeof buf);
+      if (bytes.ok()) server_iso_.send(kAgentNode, buf, *bytes, t);
     }
     agent_.step(t);
     server_step(t, emit);

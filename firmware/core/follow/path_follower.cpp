@@ -74,6 +74,16 @@ Status PathFollower::offer(const PathCommand& p) {
     }
   }
   path_speed_ = p.speed_limit_mps > 0.0f ? fmath::min(p.speed_limit_mps, v_max_) : v_max_;
+  // Backward pass: the speed each waypoint may be reached with, so that every later corner (and the
+  // end) can still be taken with the deceleration limit.
+  profile_v2_[n_ - 1] = kCreepMps * kCreepMps;
+  for (int i = n_ - 2; i >= 0; --i) {
+    float vc = fmath::max(kCreepMps, corner_speed(turn_[i]));
+    const float next_limit = wp_[i + 1].speed_limit_mps;  // on the segment leaving waypoint i
+    if (next_limit > 0.0f) vc = fmath::min(vc, next_limit);
+    const float reach = profile_v2_[i + 1] + 2.0f * cfg_.max_decel_mps2 * (s_[i + 1] - s_[i]);
+    profile_v2_[i] = fmath::min(vc * vc, reach);
+  }
   seq_ = p.seq;
   has_seq_ = true;
   seg_ = 0;
@@ -198,12 +208,9 @@ VelocityCommand PathFollower::step(const Pose2f& pose, float dt) {
   const float step_m = v_ * dt;
   const float to_stop = fmath::max(0.0f, remaining - cfg_.goal_tolerance_m - step_m);
   v_des = fmath::min(v_des, fmath::sqrt(kCreepMps * kCreepMps + 2.0f * cfg_.max_decel_mps2 * to_stop));
-  const float brake_window = path_speed_ * path_speed_ / (2.0f * cfg_.max_decel_mps2) + L;
-  for (uint16_t j = static_cast<uint16_t>(seg_ + 1); j < stop_at_; ++j) {
-    const float dist = fmath::max(0.0f, s_[j] - s_proj - step_m);
-    if (dist > brake_window) break;
-    const float vc = corner_speed(turn_[j]);
-    v_des = fmath::min(v_des, fmath::max(kCreepMps, fmath::sqrt(vc * vc + 2.0f * cfg_.max_decel_mps2 * dist)));
+  if (n_ > 1 && seg_ + 1 < stop_at_) {
+    const float dist = fmath::max(0.0f, s_[seg_ + 1] - s_proj - step_m);
+    v_des = fmath::min(v_des, fmath::sqrt(profile_v2_[seg_ + 1] + 2.0f * cfg_.max_decel_mps2 * dist));
   }
   // 5. Acceleration limits, then the yaw-rate limit.
   v_ = fmath::clamp(v_des, fmath::max(0.0f, v_ - cfg_.max_decel_mps2 * dt), v_ + cfg_.max_accel_mps2 * dt);

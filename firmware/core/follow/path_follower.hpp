@@ -4,8 +4,9 @@
 // Tracking: a lookahead point at arc length s_proj + L on the path (L = clamp(v * lookahead_time,
 // min, max)); curvature k = 2 y_B / |p_B|^2 of the arc through it (Coulter 1992). Speed: the smallest
 // of the configured / path limit, the lateral-acceleration limit sqrt(a_lat / |k|), the yaw-rate limit
-// w_max / |k|, a braking profile to the goal sqrt(2 a_dec d) and to every sharp vertex ahead within
-// braking distance (corner speed from the turn angle), then slewed by the accel / decel limits.
+// w_max / |k|, a braking profile to the goal sqrt(2 a_dec d) and to the next vertex, whose allowed
+// speed comes from a backward pass over all later vertices (corner speed from the turn angle), then
+// slewed by the accel / decel limits.
 // Heading errors above turn_in_place_rad turn on the spot first. Reaching the last waypoint within
 // goal_tolerance_m stops and completes the path. Vertices sharper than turn_in_place_rad are stops:
 // the lookahead point waits at the vertex, the robot brakes to it, then turns on the spot (no corner
@@ -59,6 +60,9 @@ class PathFollower {
   Waypoint wp_[config::kMaxPathWaypoints];
   float s_[config::kMaxPathWaypoints] = {};     // arc length at each waypoint
   float turn_[config::kMaxPathWaypoints] = {};  // absolute heading change at each waypoint
+  // Squared speed allowed on arrival at each waypoint: its corner speed, and low enough to brake for
+  // every later vertex (a backward pass at acceptance, so a control step is O(1) in the path length).
+  float profile_v2_[config::kMaxPathWaypoints] = {};
   float path_speed_ = 0;
   uint32_t seq_ = 0;
   bool has_seq_ = false;
