@@ -101,7 +101,7 @@ LocalPlan LocalPlanner::plan(const WorldModel& world, const NavGraph& nav, const
       if (d2 > (targets[t].frontier ? frange2 : range2)) continue;
       const float horiz = std::sqrt(d.x() * d.x() + d.y() * d.y());
       if (!targets[t].frontier && std::abs(d.z()) > tan_fov * horiz) continue;
-      if (!occ.line_of_sight(s, targets[t].p, 0.5f * vres, targets[t].frontier ? 0.5f * vres : vres)) continue;
+      if (!occ.line_of_sight(s, targets[t].p, 0.0f, targets[t].frontier ? 0.5f * vres : vres)) continue;
       sees[c].push_back(static_cast<int>(t));
       coverable[t] = 1;
     }
@@ -133,8 +133,10 @@ LocalPlan LocalPlanner::plan(const WorldModel& world, const NavGraph& nav, const
                       std::binary_search(req.allowed_cells->begin(), req.allowed_cells->end(), targets[t].cell);
     weight[t] = coverable[t] && mine ? targets[t].weight : 0;
     out.coverable += coverable[t];
+    if (coverable[t] && !targets[t].frontier) out.coverable_voxels.push_back(targets[t].voxel);
   }
 
+  std::sort(out.coverable_voxels.begin(), out.coverable_voxels.end());
   // Cells wholly in the horizon (in xy, and at the agent's level) with nothing coverable are exhausted.
   {
     std::unordered_map<uint64_t, char> cell_has_coverable;

@@ -10,8 +10,9 @@ constexpr float kHeightMargin = 0.25f;
 }
 
 OcclusionGrid::OcclusionGrid(const Eigen::Vector3f& min_corner, const Eigen::Vector3f& max_corner, float res)
-    : min_(min_corner), res_(res) {
-  const Eigen::Vector3f ext = (max_corner - min_corner) / res;
+    : min_((min_corner / res).array().floor().matrix() * res), res_(res) {
+  // The corner is aligned to the voxel grid, so each grid cell holds exactly the voxels it overlaps.
+  const Eigen::Vector3f ext = (max_corner - min_) / res;
   nx_ = std::max(1, static_cast<int>(std::ceil(ext.x())));
   ny_ = std::max(1, static_cast<int>(std::ceil(ext.y())));
   nz_ = std::max(1, static_cast<int>(std::ceil(ext.z())));

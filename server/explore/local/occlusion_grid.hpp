@@ -11,6 +11,7 @@ namespace muitare::explore {
 class OcclusionGrid {
  public:
   OcclusionGrid(const Eigen::Vector3f& min_corner, const Eigen::Vector3f& max_corner, float res);
+  // An obstacle voxel (of the world's voxel grid, edge res) whose points span [z_min, z_max]; p inside it.
   void add_obstacle(const Eigen::Vector3f& p, float z_min, float z_max);
   // True when nothing blocks the segment from `from` to `to`, ignoring skip_start metres at its start and
   // skip_end metres at its end (the target's own voxel).

@@ -7,6 +7,7 @@ namespace muitare::explore {
 
 namespace {
 uint64_t column_key(int ix, int iy) { return pack_key({ix, iy, 0}); }
+constexpr int kMinGroundNeighbours = 4;
 }  // namespace
 
 WorldModel::WorldModel(const ExploreConfig& config) : config_(config) {
@@ -152,9 +153,26 @@ void WorldModel::recompute_flags(int ix, int iy, Column& c) {
   const float clear = static_cast<float>(config_.clearance_m);
   const double res = config_.voxel_size_m;
   static constexpr int kDirs[4][2] = {{1, 0}, {-1, 0}, {0, 1}, {0, -1}};
+  const float step = static_cast<float>(config_.max_step_m);
   for (GroundLevel& g : c.ground) {
+    // Only the rim of a ground patch is a frontier, not a thin strip such as the top of a wall: at least
+    // kMinGroundNeighbours of the 8 neighbouring columns must have ground at about this height.
+    int ground_neighbours = 0;
+    for (int dx = -1; dx <= 1; ++dx) {
+      for (int dy = -1; dy <= 1; ++dy) {
+        const Column* n = (dx == 0 && dy == 0) ? nullptr : column(ix + dx, iy + dy);
+        if (n == nullptr) continue;
+        for (const GroundLevel& o : n->ground) {
+          if (std::abs(o.z - g.z) <= step) {
+            ++ground_neighbours;
+            break;
+          }
+        }
+      }
+    }
     bool frontier = false;
     for (const auto& d : kDirs) {
+      if (ground_neighbours < kMinGroundNeighbours) break;
       const Column* n1 = column(ix + d[0], iy + d[1]);
       if (observed_near(n1, g.z, 1.5f, clear)) continue;
       const Column* n2 = column(ix + 2 * d[0], iy + 2 * d[1]);

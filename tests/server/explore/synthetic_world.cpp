@@ -147,6 +147,18 @@ SyntheticWorld SyntheticWorld::rooms(double width, double depth, int rooms_x, in
   return w;
 }
 
+SyntheticWorld SyntheticWorld::deck(double width, double depth, int rooms_x, int rooms_y, double pillar_step) {
+  SyntheticWorld w = rooms(width, depth, rooms_x, rooms_y);
+  for (double x = pillar_step; x < width - 1; x += pillar_step)
+    for (double y = pillar_step; y < depth - 1; y += pillar_step) {
+      bool near_wall = false;
+      for (int i = 1; i < rooms_x; ++i) near_wall = near_wall || std::abs(x - width * i / rooms_x) < 1.5;
+      for (int j = 1; j < rooms_y; ++j) near_wall = near_wall || std::abs(y - depth * j / rooms_y) < 1.5;
+      if (!near_wall) w.boxes.push_back(wall(x - 0.3, y, x + 0.3, y, 3.0, 0.6));
+    }
+  return w;
+}
+
 SyntheticWorld SyntheticWorld::two_floors() {
   SyntheticWorld w;
   const double W = 30, D = 20, H = 3.5;  // floor 2 deck top at z = 3.5
@@ -198,6 +210,7 @@ RunResult run_exploration(const SyntheticWorld& world, const RunOptions& opt) {
     T.translation() = pos[k] + Eigen::Vector3d(0, 0, h);
     const auto pts = world.scan(T, opt.lidar, opt.config.coverage_range_m, &observed);
     planner.add_scan(ids[k], T, pts);
+    if (opt.record) opt.record->emplace_back(T, pts);
   };
   for (int k = 0; k < K; ++k) do_scan(k);
   double next_plan = 0;
@@ -222,6 +235,7 @@ RunResult run_exploration(const SyntheticWorld& world, const RunOptions& opt) {
             std::printf("    wp %.2f %.2f %.2f\n", r.agents[0].path_M[q].x(), r.agents[0].path_M[q].y(), r.agents[0].path_M[q].z());
       }
       rr.global_ms.push_back(r.global_ms);
+      rr.world_ms.push_back(r.world_ms);
       for (const AgentPlan& ap : r.agents) rr.local_ms.push_back(ap.local_ms);
       for (int k = 0; k < K; ++k) {
         paths[k] = r.agents[k].path_M;
@@ -262,6 +276,7 @@ RunResult run_exploration(const SyntheticWorld& world, const RunOptions& opt) {
     if (rr.time_to_90_s < 0 && cov >= 0.9) rr.time_to_90_s = t;
   }
   rr.coverage = coverage();
+  rr.final_positions = pos;
   return rr;
 }
 

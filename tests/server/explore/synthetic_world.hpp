@@ -43,6 +43,8 @@ class SyntheticWorld {
   // Worlds.
   static SyntheticWorld rooms(double width, double depth, int rooms_x, int rooms_y);  // floor, walls, doors
   static SyntheticWorld two_floors();  // a 30 x 20 m building with two floors joined by a ramp
+  // A garage-like deck: width x depth, a pillar grid every `pillar_step` metres, rooms of walls with doors.
+  static SyntheticWorld deck(double width, double depth, int rooms_x, int rooms_y, double pillar_step);
 };
 
 struct RunResult {
@@ -52,9 +54,10 @@ struct RunResult {
   bool complete = false;
   int plans = 0;
   int wall_crossings = 0;        // path segments the agent drove through a box
-  std::vector<double> local_ms, global_ms;
+  std::vector<double> local_ms, global_ms, world_ms;
   std::vector<double> distance_m;
   double max_z = 0;              // highest ground an agent reached
+  std::vector<Eigen::Vector3d> final_positions;
 };
 
 struct RunOptions {
@@ -67,6 +70,8 @@ struct RunOptions {
   Lidar lidar;
   ExploreConfig config;
   bool stop_when_complete = true;
+  // When set, every scan given to the planner is appended here (sensor pose in M, points in S).
+  std::vector<std::pair<Eigen::Isometry3d, std::vector<Eigen::Vector3f>>>* record = nullptr;
 };
 
 RunResult run_exploration(const SyntheticWorld& world, const RunOptions& options);

@@ -1,0 +1,168 @@
+// Shortest paths (A* against Dijkstra), the traversability graph and roadmap on constructed worlds, the small
+// open-path TSP against brute force and the set cover.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <numeric>
+#include <random>
+
+#include "server/explore/graph/nav_graph.hpp"
+#include "server/explore/local/open_path_tsp.hpp"
+#include "server/explore/local/set_cover.hpp"
+#include "synthetic_world.hpp"
+
+namespace muitare::explore {
+namespace {
+
+Graph random_geometric_graph(int n, uint64_t seed) {
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<float> u(0, 50);
+  Graph g;
+  for (int i = 0; i < n; ++i) g.pos.emplace_back(u(rng), u(rng), 0);
+  g.offsets.assign(1, 0);
+  for (int i = 0; i < n; ++i) {
+    for (int j = 0; j < n; ++j) {
+      const float d = (g.pos[i] - g.pos[j]).norm();
+      if (i != j && d < 7) {
+        g.targets.push_back(j);
+        g.costs.push_back(d * (1.0f + 0.5f * static_cast<float>((i * 31 + j * 17) % 5) / 5));  // asymmetric
+      }
+    }
+    g.offsets.push_back(static_cast<int>(g.targets.size()));
+  }
+  return g;
+}
+
+TEST(Graph, AStarMatchesDijkstra) {
+  for (uint64_t seed = 1; seed <= 5; ++seed) {
+    const Graph g = random_geometric_graph(300, seed);
+    DijkstraSearch d;
+    for (int s : {0, 17, 123}) {
+      d.run_all(g, s);
+      for (int t = 0; t < g.size(); t += 7) {
+        float len = 0;
+        const std::vector<int> path = astar(g, s, t, &len);
+        if (d.dist(t) == kInfCost) {
+          EXPECT_TRUE(path.empty());
+          continue;
+        }
+        ASSERT_FALSE(path.empty());
+        EXPECT_NEAR(len, d.dist(t), 1e-3);
+        EXPECT_EQ(path.front(), s);
+        EXPECT_EQ(path.back(), t);
+        float sum = 0;  // the path's edges exist and add up
+        for (size_t k = 1; k < path.size(); ++k) {
+          float c = kInfCost;
+          for (int e = g.offsets[path[k - 1]]; e < g.offsets[path[k - 1] + 1]; ++e)
+            if (g.targets[e] == path[k]) c = std::min(c, g.costs[e]);
+          sum += c;
+        }
+        EXPECT_NEAR(sum, len, 1e-3);
+      }
+    }
+  }
+}
+
+TEST(Graph, DijkstraStopsAtTargetsAndRespectsTheFilter) {
+  const Graph g = random_geometric_graph(200, 9);
+  DijkstraSearch full, early;
+  full.run_all(g, 0);
+  early.run(g, 0, [](int) { return true; }, kInfCost, {5, 9});
+  for (int t : {5, 9})
+    if (full.dist(t) < kInfCost) {
+      EXPECT_FLOAT_EQ(early.dist(t), full.dist(t));
+    }
+  DijkstraSearch left;
+  left.run(g, 0, [&](int v) { return g.pos[v].x() < 25; });
+  for (int v : left.reached()) EXPECT_TRUE(v == 0 || g.pos[v].x() < 25);
+  EXPECT_TRUE(astar(g, -1, 3).empty());
+  EXPECT_TRUE(astar(g, 0, g.size()).empty());
+}
+
+// Two floors without a ramp: no path between them; with the ramp world, a path up.
+TEST(NavGraph, FloorsConnectOnlyThroughTheRamp) {
+  for (bool with_ramp : {false, true}) {
+    test::SyntheticWorld world = test::SyntheticWorld::two_floors();
+    if (!with_ramp) world.boxes.erase(world.boxes.begin() + 2);  // the ramp
+    WorldModel w(ExploreConfig{});
+    test::Lidar lidar;
+    lidar.azimuth_step_deg = 1;
+    for (double x = 3; x <= 27; x += 1.0) {  // along the ramp's lane, then on the deck
+      for (const Eigen::Vector3d& p : {Eigen::Vector3d(x, 6, 1), Eigen::Vector3d(x, 2, 1 + 3.5 * std::clamp((x - 4) / 20, 0.0, 1.0)),
+                                       Eigen::Vector3d(x, 14, 4.5)}) {
+        Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+        T.translation() = p;
+        w.add_scan(T, world.scan(T, lidar, 12, nullptr));
+      }
+    }
+    w.update();
+    const NavGraph nav = build_nav_graph(w);
+    const int down = nav.find_node({10, 6, 1}, 2.5, 0.5, 2), up = nav.find_node({10, 14, 4.5}, 2.5, 0.5, 2);
+    ASSERT_GE(down, 0);
+    ASSERT_GE(up, 0);
+    EXPECT_NEAR(nav.graph.pos[up].z(), 3.5, 0.05);
+    float len = 0;
+    const std::vector<int> path = astar(nav.graph, down, up, &len);
+    EXPECT_EQ(!path.empty(), with_ramp);
+    const Roadmap rm = build_roadmap(nav, 4);
+    DijkstraSearch d;
+    d.run_all(rm.graph, rm.node_of_fine[down]);
+    EXPECT_EQ(d.dist(rm.node_of_fine[up]) < kInfCost, with_ramp);
+    if (with_ramp) {
+      EXPECT_GT(len, 20.0f);  // up the 20 m ramp, not straight through the deck
+      EXPECT_GT(d.dist(rm.node_of_fine[up]), 0.7f * len);
+    }
+  }
+}
+
+TEST(OpenPathTsp, NearOptimalAgainstBruteForce) {
+  std::mt19937_64 rng(3);
+  std::uniform_real_distribution<double> u(0, 20);
+  for (int trial = 0; trial < 30; ++trial) {
+    const int n = 3 + trial % 6;
+    const bool fixed_end = trial % 2 == 0;
+    std::vector<Eigen::Vector2d> p(n);
+    for (auto& q : p) q = {u(rng), u(rng)};
+    std::vector<double> d(n * n);
+    for (int i = 0; i < n; ++i)
+      for (int j = 0; j < n; ++j) d[i * n + j] = (p[i] - p[j]).norm();
+    const std::vector<int> order = solve_open_path(d, n, fixed_end);
+    ASSERT_EQ(static_cast<int>(order.size()), n);
+    EXPECT_EQ(order.front(), 0);
+    if (fixed_end) {
+      EXPECT_EQ(order.back(), n - 1);
+    }
+    std::vector<int> sorted = order;
+    std::sort(sorted.begin(), sorted.end());
+    for (int i = 0; i < n; ++i) EXPECT_EQ(sorted[i], i);
+    std::vector<int> perm(n);
+    std::iota(perm.begin(), perm.end(), 0);
+    double best = 1e300;
+    do {
+      if (perm[0] != 0 || (fixed_end && perm[n - 1] != n - 1)) continue;
+      best = std::min(best, path_cost(d, n, perm));
+    } while (std::next_permutation(perm.begin(), perm.end()));
+    EXPECT_LE(path_cost(d, n, order), best * 1.05 + 1e-9) << "n " << n;
+  }
+}
+
+TEST(SetCover, CoversEverythingCoverableAndTakesForcedFirst) {
+  const std::vector<std::vector<int>> sets{{0, 1, 2}, {2, 3}, {4}, {0, 4, 5}, {}};
+  const std::vector<int> w(6, 1);
+  std::mt19937_64 rng(1);
+  const SetCoverResult r = greedy_set_cover(sets, w, 1, 2, 10, rng, {2});
+  ASSERT_FALSE(r.chosen.empty());
+  EXPECT_EQ(r.chosen[0], 2);
+  EXPECT_EQ(r.covered_weight, 6);
+  std::mt19937_64 rng2(1);
+  const SetCoverResult g = greedy_set_cover(sets, w, 1, 1, 10, rng2);
+  EXPECT_EQ(g.chosen.front(), 0);  // largest gain first (tie with set 3 broken by id)
+  EXPECT_EQ(g.covered_weight, 6);
+  std::mt19937_64 rng3(1);
+  EXPECT_TRUE(greedy_set_cover(sets, w, 4, 1, 10, rng3).chosen.empty());  // no set adds 4
+  std::mt19937_64 rng4(1);
+  EXPECT_EQ(greedy_set_cover(sets, w, 1, 1, 1, rng4).chosen.size(), 1u);
+}
+
+}  // namespace
+}  // namespace muitare::explore

@@ -1,0 +1,137 @@
+// World model: coverage state, cell status transitions, multi-level ground, hostile points.
+#include "server/explore/world/world_model.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <limits>
+
+#include "server/explore/global/global_planner.hpp"
+#include "synthetic_world.hpp"
+
+namespace muitare::explore {
+namespace {
+
+Eigen::Isometry3d at(double x, double y, double z) {
+  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+  T.translation() = Eigen::Vector3d(x, y, z);
+  return T;
+}
+
+// Points of a wall x = wx, y in [-4, 4], z in [0, 3], expressed in a sensor frame placed at T_M_S.
+std::vector<Eigen::Vector3f> wall_points(double wx, const Eigen::Isometry3d& T_M_S) {
+  std::vector<Eigen::Vector3f> pts;
+  for (double y = -4; y <= 4; y += 0.25)
+    for (double z = 0.1; z <= 3; z += 0.25) pts.push_back((T_M_S.inverse() * Eigen::Vector3d(wx, y, z)).cast<float>());
+  return pts;
+}
+
+ExploreConfig no_fill() {
+  ExploreConfig c;
+  c.footprint_fill_radius_m = 0;  // no assumed ground: the cells hold only the wall
+  return c;
+}
+
+CellState state_at(const WorldModel& w, const Eigen::Vector3d& p) {
+  auto it = w.cells().find(w.cell_key(p));
+  return it == w.cells().end() ? CellState::kUnexplored : cell_state(it->second, w.config());
+}
+
+TEST(WorldModel, CellGoesUnexploredExploringExplored) {
+  WorldModel w(no_fill());
+  const Eigen::Vector3d wall_cell(25, 0, 1);
+  EXPECT_EQ(state_at(w, wall_cell), CellState::kUnexplored);
+  // Seen from 25 m: beyond the 12 m coverage range, so uncovered surface: exploring.
+  const Eigen::Isometry3d far = at(0, 0, 1);
+  w.add_scan(far, wall_points(25, far));
+  w.update();
+  EXPECT_EQ(state_at(w, wall_cell), CellState::kExploring);
+  EXPECT_EQ(w.covered_voxels(), 0u);
+  // Seen from 5 m: covered, explored.
+  const Eigen::Isometry3d near = at(20, 0, 1);
+  w.add_scan(near, wall_points(25, near));
+  w.update();
+  EXPECT_EQ(state_at(w, wall_cell), CellState::kExplored);
+  EXPECT_EQ(w.covered_voxels(), w.voxels().size());
+}
+
+TEST(WorldModel, ExhaustedCellIsExplored) {
+  WorldModel w(no_fill());
+  const Eigen::Isometry3d far = at(0, 0, 1);
+  w.add_scan(far, wall_points(25, far));
+  w.update();
+  ASSERT_EQ(state_at(w, {25, 0, 1}), CellState::kExploring);
+  w.mark_exhausted(w.cell_key({25, 0, 1}));
+  EXPECT_EQ(state_at(w, {25, 0, 1}), CellState::kExplored);
+}
+
+TEST(WorldModel, GivenUpSurfaceNoLongerCountsAsUncovered) {
+  WorldModel w(no_fill());
+  const Eigen::Isometry3d far = at(0, 0, 1);
+  w.add_scan(far, wall_points(25, far));
+  w.update();
+  for (uint32_t i = 0; i < w.voxels().size(); ++i) w.give_up_voxel(i);
+  EXPECT_EQ(state_at(w, {25, 0, 1}), CellState::kExplored);
+  EXPECT_EQ(w.cells().at(w.cell_key({25, 0, 1})).uncovered, 0);
+}
+
+TEST(WorldModel, FrontiersMakeACellExploring) {
+  ExploreConfig c;  // with the assumed ground under the sensor: a disc of ground whose rim borders the unknown
+  WorldModel w(c);
+  w.add_scan(at(5, 5, 1), {});
+  w.update();
+  const auto& counts = w.cells().at(w.cell_key({5, 5, 0}));
+  EXPECT_GE(counts.frontiers, c.cell_min_frontiers);
+  EXPECT_EQ(state_at(w, {5, 5, 0}), CellState::kExploring);
+}
+
+TEST(WorldModel, TwoGroundLevelsUnderADeckAndNoneUnderALowObstacle) {
+  test::SyntheticWorld world;
+  test::Box floor, deck, table;
+  floor.center = {0, 0, -0.15};
+  floor.half = {30, 30, 0.15};
+  deck.center = {8, 0, 3.35};
+  deck.half = {4, 10, 0.15};  // top at 3.5, bottom at 3.2 (headroom 3.2 m)
+  table.center = {-6, 0, 0.75};
+  table.half = {1, 1, 0.05};  // a table top at 0.8 m: below it no clearance
+  world.boxes = {floor, deck, table};
+  WorldModel w(ExploreConfig{});
+  test::Lidar lidar;
+  // Scan from the floor and from the deck.
+  std::vector<Eigen::Vector3d> sensors{{-9, 2, 1}};
+  for (double x = 5; x <= 11; x += 3)
+    for (double y = -8; y <= 8; y += 4) sensors.emplace_back(x, y, 4.5);  // on the deck
+  for (double x = -3; x <= 9; x += 1.5)
+    for (double y = -3; y <= 6; y += 1.5) sensors.emplace_back(x, y, 1);
+  for (const Eigen::Vector3d& p : sensors) {
+    const Eigen::Isometry3d T = at(p.x(), p.y(), p.z());
+    w.add_scan(T, world.scan(T, lidar, 12, nullptr));
+  }
+  w.update();
+  const WorldModel::Column* under_deck = w.column(5, 6);
+  ASSERT_NE(under_deck, nullptr);
+  ASSERT_EQ(under_deck->ground.size(), 2u);
+  EXPECT_NEAR(under_deck->ground[0].z, 0.0, 0.05);
+  EXPECT_NEAR(under_deck->ground[1].z, 3.5, 0.05);
+  const WorldModel::Column* under_table = w.column(-6, 0);
+  ASSERT_NE(under_table, nullptr);
+  for (const auto& g : under_table->ground) EXPECT_GT(g.z, 0.5f) << "ground under a 0.8 m table top";
+}
+
+TEST(WorldModel, DropsHostilePoints) {
+  WorldModel w(ExploreConfig{});
+  const float nan = std::numeric_limits<float>::quiet_NaN(), inf = std::numeric_limits<float>::infinity();
+  const std::vector<Eigen::Vector3f> pts{{nan, 0, 0}, {inf, 1, 1}, {1e9f, 0, 0}, {0.1f, 0, 0}, {5, 0, 0}};
+  EXPECT_EQ(w.add_scan(at(0, 0, 1), pts), 4u);
+  Eigen::Isometry3d bad = at(0, 0, 1);
+  bad.translation().x() = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_EQ(w.add_scan(bad, pts), pts.size());
+  Eigen::Isometry3d huge = at(2e9, 0, 1);
+  const std::vector<Eigen::Vector3f> one{{5, 0, 0}};
+  EXPECT_EQ(w.add_scan(huge, one), 1u);
+  w.update();
+  EXPECT_EQ(w.voxels().size(), 1u);
+}
+
+}  // namespace
+}  // namespace muitare::explore
