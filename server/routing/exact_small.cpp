@@ -1,6 +1,7 @@
 #include "server/routing/exact_small.hpp"
 
 #include <algorithm>
+#include <cmath>
 #include <limits>
 #include <map>
 
@@ -72,15 +73,19 @@ bool solve_exact(CostView cost, const std::vector<int>& depots, const std::vecto
   const int k = static_cast<int>(depots.size());
   if (m > kExactMaxCustomers || k == 0) return false;
   if (nonempty_routes && k > m) return false;
+  if (k * std::pow(3.0, m) > kExactMaxWork) return false;
   const int full = 1 << m;
   std::map<int, SubsetPaths> per_depot;
   for (int d : depots) {
     if (!per_depot.count(d)) per_depot.emplace(d, held_karp(cost, d, customers, closed));
   }
-  auto path_cost = [&](int v, int subset) {
-    if (subset == 0 && nonempty_routes) return kInf;
-    return per_depot.at(depots[v]).best[subset];
-  };
+  // Per vehicle, its depot's subset costs (the empty subset costs nothing unless routes must be nonempty).
+  std::vector<std::vector<double>> vehicle_cost(k);
+  for (int v = 0; v < k; ++v) {
+    vehicle_cost[v] = per_depot.at(depots[v]).best;
+    if (nonempty_routes) vehicle_cost[v][0] = kInf;
+  }
+  auto path_cost = [&](int v, int subset) { return vehicle_cost[v][subset]; };
   // g[v][s]: best (max, then sum) over vehicles 0..v serving exactly subset s.
   std::vector<std::vector<double>> g(k, std::vector<double>(full, kInf));
   std::vector<std::vector<double>> sum(k, std::vector<double>(full, kInf));
@@ -91,21 +96,27 @@ bool solve_exact(CostView cost, const std::vector<int>& depots, const std::vecto
     choice[0][s] = s;
   }
   for (int v = 1; v < k; ++v) {
+    const double* mine_cost = vehicle_cost[v].data();
+    const double* prev_max = g[v - 1].data();
+    const double* prev_sum = sum[v - 1].data();
     for (int s = 0; s < full; ++s) {
+      double best_max = kInf;
+      double best_sum = kInf;
+      int best_t = 0;
       for (int t = s;; t = (t - 1) & s) {  // every subset t of s, t = s down to 0
-        const double mine = path_cost(v, t);
-        const double rest = g[v - 1][s ^ t];
-        if (mine < kInf && rest < kInf) {
-          const double mx = std::max(mine, rest);
-          const double sm = sum[v - 1][s ^ t] + mine;
-          if (mx < g[v][s] || (mx == g[v][s] && sm < sum[v][s])) {
-            g[v][s] = mx;
-            sum[v][s] = sm;
-            choice[v][s] = t;
-          }
+        const double mine = mine_cost[t];
+        const double rest = prev_max[s ^ t];
+        const double mx = std::max(mine, rest);
+        if (mx < best_max || (mx == best_max && mx < kInf && prev_sum[s ^ t] + mine < best_sum)) {
+          best_max = mx;
+          best_sum = prev_sum[s ^ t] + mine;
+          best_t = t;
         }
         if (t == 0) break;
       }
+      g[v][s] = best_max;
+      sum[v][s] = best_sum;
+      choice[v][s] = best_t;
     }
   }
   if (g[k - 1][full - 1] == kInf) return false;

@@ -46,9 +46,14 @@ SearchOutcome iterated_search(const SearchContext& ctx, const std::vector<int>& 
   const double cooling = params.end_temperature / params.start_temperature;
   const double total_ms = std::max(1, budget.time_limit_ms);
 
+  // Small problems converge long before a planner's budget ends: stop after a long run without a new best.
+  const int stall_limit = std::max(params.min_stall_iterations,
+                                   params.stall_iterations_per_customer * static_cast<int>(ctx.customers.size()));
+  int last_improvement = 0;
   if (ctx.customers.size() >= 2) {
     while (true) {
       if (budget.max_iterations > 0 && out.iterations >= budget.max_iterations) break;
+      if (out.iterations - last_improvement > stall_limit) break;
       if (deadline.passed()) break;
       double progress;
       if (budget.max_iterations > 0) {
@@ -71,6 +76,7 @@ SearchOutcome iterated_search(const SearchContext& ctx, const std::vector<int>& 
         if (better(obj, best_obj)) {
           best = current;
           best_obj = obj;
+          last_improvement = out.iterations;
         }
       }
     }

@@ -18,6 +18,8 @@ struct SearchParams {
   double end_temperature = 0.005;   // times the mean arc cost of the first solution
   double warm_start_temperature = 0.03;  // start temperature when most customers come from a warm start
   double total_weight = 0.05;       // weight of the total cost in the annealing criterion, per vehicle
+  int min_stall_iterations = 500;   // stop after max(this, per_customer * customers) iterations without
+  int stall_iterations_per_customer = 50;  // a new best solution
 };
 
 struct SearchBudget {

@@ -36,7 +36,8 @@ struct Solution {
 
 // Min-max objective, single thread. Deterministic for a seed when the search ends on max_iterations
 // rather than on the clock (a run cut by time_limit_ms depends on how many iterations fit).
-// Problems with at most 10 customers are solved exactly (status kOptimal); larger ones by iterated
+// Problems with at most 10 customers (and K * 3^customers <= 2.5e5) are solved exactly (status
+// kOptimal); larger ones by iterated
 // local search (kFeasible). Invalid input gives kInvalidInput or kNoVehicles and a message, never a crash.
 // A warm start may be stale: unknown, depot or repeated nodes in it are dropped, missing customers inserted.
 Solution solve(const Problem& problem);
