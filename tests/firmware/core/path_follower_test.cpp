@@ -254,3 +254,28 @@ TEST(PathFollower, FuzzedPathsAndPosesNeverYieldUnsafeCommands) {
 
 }  // namespace
 }  // namespace muitare::firmware
+
+namespace muitare::firmware {
+namespace {
+
+TEST(PathFollower, DensePathsBrakeForCornersFarAhead) {
+  // 128 waypoints 5 cm apart with a 60 degree bend near the end: the corner is ~60 vertices ahead
+  // when braking must begin; the backward speed profile sees it.
+  const FollowerConfig c = fast_config();
+  PathFollower f;
+  ASSERT_EQ(f.configure(c), Status::kOk);
+  std::vector<Waypoint> w;
+  for (int i = 0; i < 100; ++i) w.push_back({0.05f * static_cast<float>(i), 0});
+  const Waypoint corner = w.back();
+  for (int i = 1; i <= 28; ++i)
+    w.push_back({corner.x + 0.05f * static_cast<float>(i) * 0.5f, 0.05f * static_cast<float>(i) * 0.866f});
+  ASSERT_EQ(w.size(), config::kMaxPathWaypoints);
+  ASSERT_EQ(f.offer(make_path(1, w)), Status::kOk);
+  const TrackRun r = simulate(f, w, Pose2f{0, 0, 0}, 0.0f, {corner});
+  expect_limits(r, c);
+  EXPECT_LT(r.max_cross_track, 0.3f);
+  EXPECT_LT(r.min_speed_near, 1.6f);  // corner speed for 60 degrees at a 0.6 m lookahead: ~1.3 m/s
+}
+
+}  // namespace
+}  // namespace muitare::firmware
