@@ -8,6 +8,10 @@ endif()
 
 muitare_test(test_tools_can SOURCES can_tools_test.cpp LIBS muitare_bus)
 add_dependencies(test_tools_can muitare-canbus muitare-candump muitare-cansend)
+if(TARGET muitare_protocol)  # candump's decoded column, checked with a real catalog frame
+  target_link_libraries(test_tools_can PRIVATE muitare_protocol)
+  target_compile_definitions(test_tools_can PRIVATE MUITARE_TEST_DESCRIBE=1)
+endif()
 
 # Real vcan: the SocketCAN tests in a QEMU VM with Debian's kernel (or natively where vcan exists).
 # Exit status 77 (no qemu, no busybox-static, no kernel download) counts as skipped.

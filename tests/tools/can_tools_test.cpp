@@ -7,7 +7,11 @@
 #include <sstream>
 #include <string>
 
+#include "shared/bus/text/frame_text.hpp"
 #include "tests/tools/process.hpp"
+#if MUITARE_TEST_DESCRIBE
+#include "shared/protocol/messages.hpp"
+#endif
 
 namespace muitare::testing {
 namespace {
@@ -99,6 +103,29 @@ TEST(CanTools, CansendToCandumpAndTheLogReadsInLog2asc) {
   EXPECT_NE(asc.find("1  123x            Rx   r"), std::string::npos) << asc;
   EXPECT_NE(asc.find("1  C000100x        Rx   d 8 01 02 03 04 05 06 07 08"), std::string::npos) << asc;
 }
+
+#if MUITARE_TEST_DESCRIBE
+TEST(CanTools, CandumpDecodesCatalogFrames) {
+  const std::string name = bus_name("decode");
+  Child bus({tool("muitare-canbus"), name}, "bus-decode");
+  ASSERT_TRUE(wait_bus_sockets(name, 1));
+  Child dump({tool("muitare-candump"), "bus:" + name, "-n", "1", "-T", "10000"}, "dump-decode");
+  ASSERT_TRUE(wait_bus_sockets(name, 2));
+  protocol::Heartbeat hb;
+  hb.counter = 3;
+  hb.session = 4660;
+  const can::Frame f = protocol::encode(hb, 1, protocol::kServerNode);
+  char text[bus::kFrameTextMax];
+  bus::format_frame_text(f, text, sizeof(text));
+  std::string err;
+  ASSERT_EQ(run({tool("muitare-cansend"), "bus:" + name, text}, "send-decode", nullptr, &err), 0) << err;
+  ASSERT_EQ(dump.wait(10000), 0) << dump.err();
+  const std::string out = dump.out();
+  EXPECT_NE(out.find(text), std::string::npos) << out;
+  EXPECT_NE(out.find("  ; Heartbeat 1->0"), std::string::npos) << out;
+  EXPECT_NE(out.find("session=4660"), std::string::npos) << out;
+}
+#endif
 
 TEST(CanTools, CandumpStopsAfterIdleTimeout) {
   const std::string name = bus_name("idle");

@@ -82,7 +82,13 @@ Status parse_frame_text(std::string_view text, can::Frame& out, ErrorText* error
                         SHOWN(text));
       return Status::kInvalidArgument;
     }
-    f.flags = static_cast<uint8_t>(hex_value(rest[1]) | CANFD_FDF);
+    const int flags = hex_value(rest[1]);
+    if ((flags & ~(CANFD_BRS | CANFD_ESI | CANFD_FDF)) != 0) {
+      MUITARE_BUS_ERROR(error, "frame '%.*s': FD flags digit %c has bits CAN FD does not define (1 = BRS, 2 = ESI)",
+                        SHOWN(text), rest[1]);
+      return Status::kInvalidArgument;
+    }
+    f.flags = static_cast<uint8_t>((flags & (CANFD_BRS | CANFD_ESI)) | CANFD_FDF);
     rest = rest.substr(2);
   }
   size_t len = 0;

@@ -4,6 +4,7 @@
 //   1F334455#11.22      classic frame, 29-bit id (8 hex digits)
 //   123#R  123#R3       remote frame (optional length digit)
 //   123##1DEADBEEF      CAN FD frame: after '##' one hex digit of flags (1 = BRS, 2 = ESI), then 0..64 bytes
+//                       (a flags digit with bit 8 set is refused; bit 4, FDF, is implied by "##")
 //   log line: (1607954412.123456) vcan0 123#DEADBEEF
 // Stricter than can-utils where it would send something else than written: an 11-bit id above 7FF, a
 // 29-bit id above 1FFFFFFF, too many bytes, or a lone hex digit are errors, not silently cut.

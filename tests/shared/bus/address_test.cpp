@@ -63,5 +63,24 @@ TEST(BusAddress, EmbeddedNulAndLongInputAreRejected) {
   EXPECT_EQ(std::strlen(a.name), 63u);
 }
 
+TEST(BusAddress, RandomBytesNeverCrash) {
+  uint64_t state = 99;
+  for (int i = 0; i < 20000; ++i) {
+    std::string text = (i % 3 == 0) ? "bus:" : (i % 3 == 1) ? "socketcan:" : "";
+    const size_t n = (state >> 60) + 1;
+    for (size_t k = 0; k < n; ++k) {
+      state = state * 6364136223846793005ull + 1442695040888963407ull;
+      text += static_cast<char>(state >> 56);
+    }
+    BusAddress a;
+    ErrorText e;
+    if (parse_bus_address(text, a, &e) == Status::kOk) {
+      EXPECT_LT(std::strlen(a.name), sizeof(a.name));
+    } else {
+      EXPECT_GT(std::strlen(e.c_str()), 0u);
+    }
+  }
+}
+
 }  // namespace
 }  // namespace muitare::bus

@@ -97,6 +97,7 @@ TEST(FrameText, MalformedInputSaysWhy) {
       {"123##G00", "FD flags"},
       {"123#R9", "0..8"},
       {"123#R12", "at most one"},
+      {"123##8", "does not define"},
       {"123# 00", "not a hex digit"},
   };
   for (const auto& [text, says] : cases) {
@@ -145,6 +146,45 @@ TEST(FrameText, ErrorFrameFormatsWithEightDigits) {
   f.can_id = CAN_ERR_FLAG | 0x4;
   f.len = 8;
   EXPECT_EQ(format(f), "20000004#0000000000000000");
+}
+
+// Hostile input: random strings over the syntax's alphabet never crash, and whatever parses formats
+// back to text that parses to the same frame.
+TEST(FrameText, RandomInputParsesOrFailsCleanly) {
+  const char alphabet[] = "0123456789abcdefABCDEF#R.r xG\x01";
+  uint64_t state = 12345;
+  auto next = [&] {
+    state = state * 6364136223846793005ull + 1442695040888963407ull;
+    return static_cast<uint32_t>(state >> 33);
+  };
+  size_t ok = 0;
+  for (int i = 0; i < 50000; ++i) {
+    std::string text;
+    // Bias towards the shape ID#DATA so that some inputs are valid.
+    const int id_len = (next() % 2) ? 3 : 8;
+    for (int k = 0; k < id_len; ++k) text += "0123456789ABCDEF"[next() % 16];
+    const uint32_t sep = next() % 10;
+    text += sep < 5 ? "#" : sep < 9 ? "##" : "";
+    const size_t n = next() % 40;
+    for (size_t k = 0; k < n; ++k)
+      text += (next() % 10 < 8) ? "0123456789abcdefABCDEF"[next() % 22] : alphabet[next() % (sizeof(alphabet) - 1)];
+    can::Frame f{};
+    if (parse_frame_text(text, f, nullptr) != Status::kOk) continue;
+    ++ok;
+    char buf[kFrameTextMax];
+    format_frame_text(f, buf, sizeof(buf));
+    can::Frame g{};
+    ASSERT_EQ(parse_frame_text(buf, g, nullptr), Status::kOk) << text << " -> " << buf;
+    EXPECT_EQ(std::memcmp(&f, &g, sizeof(f)), 0) << text << " -> " << buf;
+  }
+  EXPECT_GT(ok, 1000u);  // the generator does reach valid frames
+}
+
+TEST(FrameText, FormatTruncatesToTheBuffer) {
+  const can::Frame f = parse_ok("1F334455##1DEADBEEF");
+  char small[6];
+  EXPECT_EQ(format_frame_text(f, small, sizeof(small)), std::strlen("1F334455##1DEADBEEF"));
+  EXPECT_STREQ(small, "1F334");
 }
 
 }  // namespace
