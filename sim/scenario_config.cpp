@@ -84,6 +84,10 @@ void validate(const ScenarioConfig& c) {
   require_range(c.coverage.coverage_range_m, 0.5, 300.0, "coverage.coverage_range_m");
   if (c.coverage.column_stride < 1 || c.coverage.column_stride > 64) fail("coverage.column_stride", "must be 1..64");
   for (int k = 0; k < 4; ++k) require_finite(c.mesh_start_region[k], "mesh_start_region");
+  if (!c.explicit_starts.empty() && static_cast<int>(c.explicit_starts.size()) != c.robots)
+    fail("explicit_starts", "needs one pose per robot (" + std::to_string(c.robots) + "), got " + std::to_string(c.explicit_starts.size()));
+  for (const auto& p : c.explicit_starts)
+    for (double v : p) require_finite(v, "explicit_starts");
 }
 
 }  // namespace muitare::sim

@@ -2,9 +2,11 @@
 // validation. A bad value ends with ScenarioError whose message names the field (e.g. "lidar.channels").
 #pragma once
 
+#include <array>
 #include <cstdint>
 #include <stdexcept>
 #include <string>
+#include <vector>
 
 namespace muitare::sim {
 
@@ -75,6 +77,9 @@ struct ScenarioConfig {
   OdometryDriftConfig odometry;
   VehicleConfig vehicle;
   CoverageConfig coverage;
+  // Explicit start poses {x, y, z, yaw} (W), one per robot, instead of drawing them from the seed; z
+  // picks the floor (the drivable surface nearest to it in that column). Tests and scripted scenarios.
+  std::vector<std::array<double, 4>> explicit_starts;
   // Only for mesh worlds: the mesh is in metres, z up. Start poses are drawn from walkable ground inside
   // start_region (x0 y0 x1 y1 in the mesh frame); an empty region (all zero) means anywhere.
   double mesh_start_region[4] = {0, 0, 0, 0};

@@ -116,7 +116,7 @@ Simulation::Simulation(const ScenarioConfig& config) : config_(config), impl_(st
   }
   // Explorable reference: free space up to kExplorableHeight above the drivable ground of the component
   // the robots start in (what a ground robot's lidar can be expected to observe).
-  const int comp = s.free_space->largest_component();
+  const int comp = s.free_space->main_component();
   const double cell = s.free_space->config().cell_m;
   const double vox = config.coverage.voxel_m;
   for (const auto& c : s.free_space->cells()) {

@@ -39,7 +39,7 @@ int world_command(int argc, char** argv) {
   }
   image.write_png(out + "/world.png");
 
-  const int comp = fs.largest_component();
+  const int comp = fs.main_component();
   int drivable = 0;
   for (const auto& c : fs.cells()) drivable += c.drivable;
   std::ofstream stats(out + "/world.txt");

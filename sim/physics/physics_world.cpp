@@ -38,6 +38,7 @@ struct PhysicsWorld::Impl {
   std::vector<double> vertices;  // dGeomTriMeshDataBuildDouble keeps pointers: these outlive the data
   std::vector<dTriIndex> indices;
   std::vector<Robot> robots;
+  uint64_t steps = 0;
 
   static void near_callback(void* data, dGeomID a, dGeomID b) {
     auto* self = static_cast<Impl*>(data);
@@ -109,9 +110,6 @@ int PhysicsWorld::add_robot(const Eigen::Vector3d& ground, double yaw) {
   const VehicleShape& s = shape_;
   r.body = dBodyCreate(impl_->world);
   dBodySetPosition(r.body, ground.x(), ground.y(), ground.z() + s.base_height_m() + 0.01);
-  dMatrix3 R;
-  dRFromAxisAndAngle(R, 0, 0, 1, yaw);
-  dBodySetRotation(r.body, R);
   dMass m;
   dMassSetBoxTotal(&m, s.mass_kg, s.length_m, s.width_m, s.body_height_m);
   dBodySetMass(r.body, &m);
@@ -143,6 +141,11 @@ int PhysicsWorld::add_robot(const Eigen::Vector3d& ground, double yaw) {
   dJointSetAMotorNumAxes(r.amotor, 1);
   dJointSetAMotorAxis(r.amotor, 0, 1, 0, 0, 1);
   dJointSetAMotorParam(r.amotor, dParamFMax, 100.0);
+  // Rotate only now: ODE converts "relative" motor axes given in world coordinates into the body frame
+  // when they are set, so they must be set while the body frame equals the world frame.
+  dMatrix3 R;
+  dRFromAxisAndAngle(R, 0, 0, 1, yaw);
+  dBodySetRotation(r.body, R);
   impl_->robots.push_back(std::move(r));
   const int index = static_cast<int>(impl_->robots.size()) - 1;
   Robot& added = impl_->robots.back();
@@ -169,6 +172,9 @@ void PhysicsWorld::step() {
     r.state.touching_obstacle = false;
   }
   dSpaceCollide(impl_->space, impl_.get(), &Impl::near_callback);
+  // QuickStep reorders constraint rows with ODE's global random generator: reseed it from this world's
+  // step count so every run (and every world in one process) gets the same sequence.
+  dRandSetSeed(static_cast<unsigned long>(++impl_->steps));
   dWorldQuickStep(impl_->world, dt);  // iterative solver: faster than the dense LCP, no LCP warnings
   dJointGroupEmpty(impl_->contacts);
   for (auto& r : impl_->robots) {

@@ -51,9 +51,9 @@ void TopViewImage::put(int px, int py, Rgb c) {
 }
 
 void TopViewImage::draw_free_space(const FreeSpaceGraph& fs) {
-  const int largest = fs.largest_component();
+  const int largest = fs.main_component();
   for (const auto& c : fs.cells()) {
-    if (!c.drivable) continue;
+    if (!c.drivable || c.component != largest) continue;  // the robots' free space only (not roofs)
     const Eigen::Vector3d p = fs.cell_centre(c);
     const double half = fs.config().cell_m / 2;
     const Eigen::Vector2d a = to_pixel({p.x() - half, p.y() + half}), b = to_pixel({p.x() + half, p.y() - half});
@@ -63,7 +63,7 @@ void TopViewImage::draw_free_space(const FreeSpaceGraph& fs) {
         Rgb& q = pixels_[static_cast<size_t>(py) * width_ + px];
         const bool main = c.component == largest;
         const Rgb tint = c.floor == 0 ? Rgb{60, 200, 90} : Rgb{40, static_cast<uint8_t>(120 + 25 * (c.floor % 5)), 210};
-        const double a_tint = main ? 0.45 : 0.2;
+        const double a_tint = main ? 0.35 : 0.0;
         q.r = static_cast<uint8_t>(q.r * (1 - a_tint) + tint.r * a_tint);
         q.g = static_cast<uint8_t>(q.g * (1 - a_tint) + tint.g * a_tint);
         q.b = static_cast<uint8_t>(q.b * (1 - a_tint) + tint.b * a_tint);

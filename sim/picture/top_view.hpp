@@ -31,8 +31,8 @@ class TopViewImage {
   int width() const { return width_; }
   int height() const { return height_; }
   double metres_per_pixel() const { return mpp_; }
-  // Tints drivable cells (of every component) green, those of the largest component brighter; cells of
-  // floors above the ground floor in blue-green shades.
+  // Tints the drivable cells of the largest component (the robots' free space): ground floor green,
+  // upper floors in blue-green shades.
   void draw_free_space(const FreeSpaceGraph& free_space);
   void draw_path(const std::vector<Eigen::Vector2d>& xy_W, Rgb colour, int thickness_px = 2);
   void draw_marker(const Eigen::Vector2d& xy_W, Rgb colour, MarkerShape shape, int size_px = 6);

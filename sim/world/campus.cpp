@@ -163,6 +163,8 @@ World make_campus_world(uint64_t seed, double s) {
   w.bounds.min = {0, 0, zmin - 0.5};
   w.bounds.max = {L, L, zmax + 2.0};
   w.floor_levels = {zmin};
+  const Eigen::Vector2d square = squares.front().first;  // open squares are kept free of obstacles
+  w.ground_hint = Eigen::Vector3d(square.x(), square.y(), terrain.height(square.x(), square.y()));
   return w;
 }
 

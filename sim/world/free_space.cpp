@@ -25,11 +25,16 @@ FreeSpaceGraph::FreeSpaceGraph(const World& world, const RayCaster& caster, cons
       const float x = static_cast<float>(x0_ + (ix + 0.5) * cell), y = static_cast<float>(y0_ + (iy + 0.5) * cell);
       float z = top;
       float ceiling = 1e30f;  // height of the surface above the current one (none yet)
+      bool previous_faced_down = true;  // nothing above: open sky
       for (int guard = 0; guard < 64 && z > bottom; ++guard) {
         const RayHit h = caster.cast({x, y, z}, down, 0.0f, z - bottom);
         if (!h.hit) break;
         const float hz = z - h.distance;
-        if (h.normal.z() >= min_up && ceiling - hz >= config.clearance_m) {
+        // Solids are closed: below an upward-facing surface the ray is inside one until it leaves through
+        // a downward-facing one, so a floor counts only when the surface above it faced down (or none).
+        const bool outside = previous_faced_down;
+        previous_faced_down = h.normal.z() < 0;
+        if (outside && h.normal.z() >= min_up && ceiling - hz >= config.clearance_m) {
           WalkableCell c;
           c.ix = ix;
           c.iy = iy;
@@ -103,6 +108,11 @@ FreeSpaceGraph::FreeSpaceGraph(const World& world, const RayCaster& caster, cons
     component_sizes_.push_back(size);
     if (largest_ < 0 || size > component_sizes_[largest_]) largest_ = next;
     ++next;
+  }
+  main_ = largest_;
+  if (world.ground_hint) {
+    const int j = cell_at(*world.ground_hint + Eigen::Vector3d(0, 0, 0.3));
+    if (j >= 0 && cells_[j].component >= 0) main_ = cells_[j].component;
   }
 }
 

@@ -42,8 +42,10 @@ class FreeSpaceGraph {
   Eigen::Vector3d cell_centre(const WalkableCell& c) const;
   // Neighbour cell indices (drivable edges) of cell i.
   const std::vector<int>& neighbours(int i) const { return adjacency_[i]; }
-  // The component with the most cells, or -1 if nothing is drivable.
-  int largest_component() const { return largest_; }
+  // The robots' free space: the component holding the world's ground hint (generated worlds), else the
+  // one with the most cells (user meshes); -1 if nothing is drivable. Roofs and block tops are other
+  // components.
+  int main_component() const { return main_; }
   int component_size(int component) const;
   // Floors (indices into World::floor_levels) that have at least one cell of `component`.
   std::vector<int> floors_of_component(int component) const;
@@ -58,7 +60,7 @@ class FreeSpaceGraph {
   std::vector<std::vector<int>> column_;  // cell indices per column (ix + iy * nx)
   std::vector<std::vector<int>> adjacency_;
   std::vector<int> component_sizes_;
-  int largest_ = -1;
+  int largest_ = -1, main_ = -1;
 };
 
 }  // namespace muitare::sim

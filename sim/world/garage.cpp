@@ -173,6 +173,7 @@ World make_garage_world(uint64_t seed, double s) {
   }
   w.bounds.min = {0, 0, -0.5};
   w.bounds.max = {X, Y, top_z + 3.0};
+  w.ground_hint = Eigen::Vector3d(4.0, 4.0, 0.0);  // on the deck, clear of its pillar grid
   return w;
 }
 

@@ -63,6 +63,7 @@ World make_rooms_world(uint64_t seed) {
   w.bounds.min = {0, 0, -0.5};
   w.bounds.max = {X, Y, kWallHeight + 1.0};
   w.floor_levels = {0.0};
+  w.ground_hint = Eigen::Vector3d(5.0, 9.0, 0.0);
   return w;
 }
 
@@ -106,6 +107,7 @@ World make_loop_world(uint64_t seed) {
   w.bounds.min = {0, 0, -0.5};
   w.bounds.max = {X, Y, kWallHeight + 1.0};
   w.floor_levels = {0.0};
+  w.ground_hint = Eigen::Vector3d(2.0, c / 2, 0.0);
   return w;
 }
 

@@ -23,7 +23,19 @@ bool clear_around(const FreeSpaceGraph& fs, const Eigen::Vector3d& p) {
 
 std::vector<StartPose> choose_start_poses(const World& world, const FreeSpaceGraph& fs, const ScenarioConfig& cfg,
                                           uint64_t seed) {
-  const int comp = fs.largest_component();
+  if (!cfg.explicit_starts.empty()) {
+    std::vector<StartPose> out;
+    for (size_t i = 0; i < cfg.explicit_starts.size(); ++i) {
+      const auto& e = cfg.explicit_starts[i];
+      const int j = fs.cell_at({e[0], e[1], e[2] + 0.3});
+      if (j < 0)
+        throw ScenarioError("scenario field 'explicit_starts': pose " + std::to_string(i) + " (" + std::to_string(e[0]) + ", " +
+                            std::to_string(e[1]) + ", " + std::to_string(e[2]) + ") is not on drivable ground");
+      out.push_back({{e[0], e[1], fs.cells()[j].z}, e[3]});
+    }
+    return out;
+  }
+  const int comp = fs.main_component();
   std::vector<Eigen::Vector3d> candidates;
   for (const auto& c : fs.cells()) {
     if (c.component != comp || comp < 0) continue;

@@ -4,6 +4,7 @@
 #include "sim/world/triangle_mesh.hpp"
 
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -23,6 +24,9 @@ struct World {
   Aabb bounds;                        // the bounded space (explored volume and pictures live in it)
   std::vector<double> floor_levels;   // z of each floor's driving surface (one entry for single-level)
   std::vector<Ramp> ramps;            // ramps between floors (garage)
+  // A point on the ground robots drive on (generators know one); picks the free-space component robots
+  // start in, so that roofs never count as the robots' free space.
+  std::optional<Eigen::Vector3d> ground_hint;
   // Start poses are drawn from walkable ground inside this rectangle (x0, y0, x1, y1); empty = anywhere.
   Eigen::Vector4d start_region = Eigen::Vector4d::Zero();
   bool has_start_region() const { return start_region[2] > start_region[0] && start_region[3] > start_region[1]; }

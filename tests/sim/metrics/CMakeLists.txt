@@ -1,0 +1,1 @@
+muitare_test(test_sim_metrics SOURCES explored_volume_test.cpp LIBS muitare_sim)

@@ -1,0 +1,1 @@
+muitare_test(test_sim_world SOURCES world_test.cpp LIBS muitare_sim)
