@@ -149,6 +149,7 @@ class MergeEngine {
 
   const std::vector<SubMap>& submaps() const;  // every segment appears in exactly one sub-map
   // The sub-map holding the agent's current segment, and that segment's T_M_A; nullopt if unknown agent.
+  // The pointer (like the references above) is valid until the next add_keyframe() or update().
   std::optional<std::pair<const SubMap*, Eigen::Isometry3d>> submap_of(AgentId agent) const;
   const std::vector<VerificationRequest>& verification_requests() const;
   std::vector<MergeEvent> take_events();  // returns and clears the events since the last call
