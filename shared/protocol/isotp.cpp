@@ -85,8 +85,9 @@ Status Sender::start(const uint8_t* data, size_t len, TimeUs now) {
 }
 
 bool Sender::on_flow_control(const uint8_t* data, size_t can_dl) {
-  // A flow control is only expected after FF or a completed block (9.8.3); others are ignored.
-  if (state_ != TxState::kWaitFlowControl || fc_pending_ || can_dl < 3) return false;
+  // A flow control is only expected after FF or a completed block (9.8.3); others are ignored. Several
+  // may arrive before the next step() (a WAIT, then the CTS that ends it): the latest one stands.
+  if (state_ != TxState::kWaitFlowControl || can_dl < 3) return false;
   fc_status_ = data[0] & 0x0F;
   fc_bs_ = data[1];
   fc_stmin_ = data[2];

@@ -234,6 +234,9 @@ struct SimRun::Impl {
             {"paths_rejected_malformed", c.follower.paths_rejected_malformed},
             {"paths_rejected_stale", c.follower.paths_rejected_stale},
             {"watchdog_stops", c.follower.watchdog_stops},
+            {"can_frames_tx", c.link.frames_tx},
+            {"can_tx_failures", c.link.tx_failures},
+            {"isotp_errors", c.link.isotp_errors},
             {"scan_points_in", c.scan.points_in},
             {"scan_points_accepted", c.scan.accepted},
             {"tasks",
@@ -336,6 +339,11 @@ struct SimRun::Impl {
                    {"reordered", faults.reordered},
                    {"bus_off_periods", faults.bus_off_periods},
                    {"reboots", options.reboots.size()}}}};
+    nlohmann::json isotp_results = nlohmann::json::object();
+    const auto& iso = server->link().isotp_counters();
+    for (size_t k = 1; k < protocol::isotp::kNResultCount; ++k)
+      if (iso.results[k] > 0) isotp_results[protocol::isotp::to_string(static_cast<protocol::isotp::NResult>(k))] = iso.results[k];
+    rep.extra["server_isotp_failures_by_result"] = isotp_results;
     nlohmann::json robots_json = nlohmann::json::array();
     for (int i = 0; i < sim->robot_count(); ++i) {
       const auto m = sim->robot_metrics(i);

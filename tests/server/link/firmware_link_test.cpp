@@ -22,6 +22,8 @@ class RecordingDrive final : public firmware::Drive {
   int calls = 0;
 };
 
+constexpr TimeUs kTickUs = 10000;  // the simulator's physics step
+
 struct Rig {
   bus::MemBus bus;
   std::unique_ptr<bus::MemPort> server_port = bus.attach();
@@ -34,7 +36,7 @@ struct Rig {
 
   void run_for(TimeUs us) {
     const TimeUs end = now + us;
-    for (; now < end; now += 1000) {
+    for (; now < end; now += kTickUs) {
       agent.on_odometry(pose, now);
       bus.advance_to(now);
       agent.step(now);
