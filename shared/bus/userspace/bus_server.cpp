@@ -8,6 +8,8 @@
 #include <sys/un.h>
 #include <unistd.h>
 
+#include <cstring>
+
 #include "shared/bus/frame_check.hpp"
 #include "shared/bus/userspace/wire.hpp"
 
@@ -102,10 +104,12 @@ Status BusServer::run_once(int timeout_ms) {
     Client& c = *clients_[i];
     const short ev = fds[i + 2].revents;
     if (c.dead) continue;
-    if ((ev & POLLOUT) != 0) flush(c);
     if ((ev & POLLIN) != 0) read_client(c);
     if ((ev & (POLLHUP | POLLERR | POLLNVAL)) != 0 && (ev & POLLIN) == 0) c.dead = true;
   }
+  // Everything read this round goes out now, in order, to every client that has room.
+  for (auto& c : clients_)
+    if (!c->dead && !c->queue.empty()) flush(*c);
   if ((fds[0].revents & POLLIN) != 0) accept_clients();
   remove_dead_clients();
   return Status::kOk;
@@ -130,19 +134,33 @@ void BusServer::accept_clients() {
 }
 
 void BusServer::read_client(Client& c) {
-  for (int i = 0; i < kReadBatch && !c.dead; ++i) {
-    alignas(8) unsigned char buf[sizeof(can::Frame) + 8];
-    const ssize_t n = ::recv(c.fd, buf, sizeof(buf), MSG_DONTWAIT | MSG_TRUNC);
-    if (n < 0) {
-      if (errno == EAGAIN || errno == EWOULDBLOCK || errno == EINTR) return;
+  // One recvmmsg() takes up to kReadBatch packets: a system call per batch, not per frame.
+  struct Packet {
+    alignas(8) unsigned char bytes[sizeof(can::Frame) + 8];
+  };
+  Packet packets[kReadBatch];
+  iovec iov[kReadBatch];
+  mmsghdr msgs[kReadBatch];
+  std::memset(msgs, 0, sizeof(msgs));
+  for (int i = 0; i < kReadBatch; ++i) {
+    iov[i] = {packets[i].bytes, sizeof(packets[i].bytes)};
+    msgs[i].msg_hdr.msg_iov = &iov[i];
+    msgs[i].msg_hdr.msg_iovlen = 1;
+  }
+  const int got = ::recvmmsg(c.fd, msgs, kReadBatch, MSG_DONTWAIT, nullptr);
+  if (got < 0) {
+    if (errno != EAGAIN && errno != EWOULDBLOCK && errno != EINTR) c.dead = true;
+    return;
+  }
+  for (int i = 0; i < got && !c.dead; ++i) {
+    const unsigned char* buf = packets[i].bytes;
+    const size_t n = msgs[i].msg_len;
+    const bool truncated = (msgs[i].msg_hdr.msg_flags & MSG_TRUNC) != 0;
+    if (n == 0) {  // end of connection (a zero-length SEQPACKET reads the same way)
       c.dead = true;
       return;
     }
-    if (n == 0) {  // orderly close
-      c.dead = true;
-      return;
-    }
-    if (!c.hello_seen && n == static_cast<ssize_t>(sizeof(userspace::Hello))) {
+    if (!c.hello_seen && n == sizeof(userspace::Hello) && !truncated) {
       userspace::Hello hello;
       std::memcpy(&hello, buf, sizeof(hello));
       if (hello.magic == userspace::kHelloMagic && hello.version == userspace::kWireVersion) {
@@ -153,7 +171,7 @@ void BusServer::read_client(Client& c) {
     }
     c.hello_seen = true;  // a client that starts with a frame gets the defaults (no echo)
     can::Frame frame;
-    if (n != static_cast<ssize_t>(sizeof(frame))) {
+    if (n != sizeof(frame) || truncated) {
       ++c.stats.malformed;
       ++stats_.malformed;
       continue;
@@ -183,18 +201,7 @@ void BusServer::broadcast(const can::Frame& frame, const Client& from) {
 }
 
 void BusServer::deliver(Client& c, const can::Frame& frame) {
-  if (c.queue.empty()) {
-    const ssize_t n = ::send(c.fd, &frame, sizeof(frame), MSG_DONTWAIT | MSG_NOSIGNAL);
-    if (n == static_cast<ssize_t>(sizeof(frame))) {
-      ++c.stats.frames_out;
-      ++stats_.deliveries;
-      return;
-    }
-    if (n < 0 && errno != EAGAIN && errno != EWOULDBLOCK) {
-      c.dead = true;
-      return;
-    }
-  }
+  // Queued now, written by flush() at the end of the round (one sendmmsg() per client and batch).
   if (c.queue.size() >= config_.client_queue_frames) {
     ++c.stats.discarded;
     ++stats_.discarded;
@@ -204,15 +211,26 @@ void BusServer::deliver(Client& c, const can::Frame& frame) {
 }
 
 void BusServer::flush(Client& c) {
-  while (!c.queue.empty()) {
-    const ssize_t n = ::send(c.fd, &c.queue.front(), sizeof(can::Frame), MSG_DONTWAIT | MSG_NOSIGNAL);
-    if (n < 0) {
-      if (errno != EAGAIN && errno != EWOULDBLOCK) c.dead = true;
-      return;
+  constexpr size_t kBatch = 64;
+  while (!c.queue.empty() && !c.dead) {
+    const size_t n = c.queue.size() < kBatch ? c.queue.size() : kBatch;
+    iovec iov[kBatch];
+    mmsghdr msgs[kBatch];
+    std::memset(msgs, 0, sizeof(mmsghdr) * n);
+    for (size_t i = 0; i < n; ++i) {
+      iov[i] = {&c.queue[i], sizeof(can::Frame)};
+      msgs[i].msg_hdr.msg_iov = &iov[i];
+      msgs[i].msg_hdr.msg_iovlen = 1;
     }
-    c.queue.pop_front();
-    ++c.stats.frames_out;
-    ++stats_.deliveries;
+    const int sent = ::sendmmsg(c.fd, msgs, static_cast<unsigned>(n), MSG_DONTWAIT | MSG_NOSIGNAL);
+    if (sent < 0) {
+      if (errno != EAGAIN && errno != EWOULDBLOCK && errno != EINTR) c.dead = true;
+      return;  // full: POLLOUT brings us back
+    }
+    c.queue.erase(c.queue.begin(), c.queue.begin() + sent);
+    c.stats.frames_out += static_cast<uint64_t>(sent);
+    stats_.deliveries += static_cast<uint64_t>(sent);
+    if (static_cast<size_t>(sent) < n) return;
   }
 }
 

@@ -6,6 +6,8 @@
 #include <sys/un.h>
 #include <unistd.h>
 
+#include <cstring>
+
 #include "shared/bus/fd_send.hpp"
 #include "shared/bus/frame_check.hpp"
 #include "shared/bus/userspace/wire.hpp"
@@ -68,27 +70,57 @@ can::SendResult UserspaceBusPort::send(const can::Frame& frame, TimeUs deadline_
   return r;
 }
 
-can::ReceiveResult UserspaceBusPort::receive(can::Frame& out, TimeUs* timestamp_us) {
-  if (disconnected_) return can::ReceiveResult::kError;
-  for (;;) {
-    can::Frame frame;
-    const ssize_t n = ::recv(fd_, &frame, sizeof(frame), MSG_DONTWAIT | MSG_TRUNC);
-    if (n < 0) {
-      if (errno == EAGAIN || errno == EWOULDBLOCK) return can::ReceiveResult::kEmpty;
-      if (errno == EINTR) continue;
-      ++counters_.errors;
-      if (errno == ECONNRESET || errno == ENOTCONN) disconnected_ = true;
-      return can::ReceiveResult::kError;
+bool UserspaceBusPort::refill() {
+  mmsghdr msgs[kBatch];
+  iovec iov[kBatch];
+  std::memset(msgs, 0, sizeof(msgs));
+  for (int i = 0; i < kBatch; ++i) {
+    iov[i] = {&batch_[i], sizeof(can::Frame)};
+    msgs[i].msg_hdr.msg_iov = &iov[i];
+    msgs[i].msg_hdr.msg_iovlen = 1;
+  }
+  int got;
+  do {
+    got = ::recvmmsg(fd_, msgs, kBatch, MSG_DONTWAIT, nullptr);
+  } while (got < 0 && errno == EINTR);
+  batch_next_ = 0;
+  batch_count_ = 0;
+  if (got < 0) {
+    if (errno == EAGAIN || errno == EWOULDBLOCK) return false;
+    ++counters_.errors;
+    if (errno == ECONNRESET || errno == ENOTCONN) disconnected_ = true;
+    return false;
+  }
+  // Keep the valid frames, in order; a zero-length read is the end of the connection.
+  for (int i = 0; i < got; ++i) {
+    if (msgs[i].msg_len == 0) {
+      eof_after_batch_ = true;
+      break;
     }
-    if (n == 0) {  // the bus process closed the connection (it stopped)
-      disconnected_ = true;
-      ++counters_.errors;
-      return can::ReceiveResult::kError;
-    }
-    if (n != static_cast<ssize_t>(sizeof(frame)) || !frame_is_valid(frame)) {
+    if (msgs[i].msg_len != sizeof(can::Frame) || (msgs[i].msg_hdr.msg_flags & MSG_TRUNC) != 0 ||
+        !frame_is_valid(batch_[i])) {
       ++counters_.errors;
       continue;
     }
+    if (batch_count_ != i) batch_[batch_count_] = batch_[i];
+    ++batch_count_;
+  }
+  return true;
+}
+
+can::ReceiveResult UserspaceBusPort::receive(can::Frame& out, TimeUs* timestamp_us) {
+  for (;;) {
+    if (batch_next_ == batch_count_) {
+      if (eof_after_batch_) {  // the bus process closed the connection (it stopped)
+        eof_after_batch_ = false;
+        disconnected_ = true;
+        ++counters_.errors;
+      }
+      if (disconnected_) return can::ReceiveResult::kError;
+      if (!refill()) return disconnected_ ? can::ReceiveResult::kError : can::ReceiveResult::kEmpty;
+      continue;
+    }
+    const can::Frame& frame = batch_[batch_next_++];
     if (!filters_accept(options_.filters, options_.filter_count, frame.can_id)) {
       ++filtered_out_;
       continue;

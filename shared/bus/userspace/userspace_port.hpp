@@ -30,11 +30,19 @@ class UserspaceBusPort final : public PollablePort {
  private:
   UserspaceBusPort(int fd, const PortOptions& options) : fd_(fd), options_(options) {}
 
+  // Frames read ahead by one recvmmsg() (a system call per batch, not per frame), handed out in order.
+  static constexpr int kBatch = 32;
+  bool refill();
+
   int fd_;
   PortOptions options_;
   can::PortCounters counters_{};
   bool disconnected_ = false;
   uint64_t filtered_out_ = 0;
+  can::Frame batch_[kBatch];
+  int batch_next_ = 0;
+  int batch_count_ = 0;
+  bool eof_after_batch_ = false;  // the bus closed the connection after the frames in batch_
 };
 
 }  // namespace muitare::bus
