@@ -90,12 +90,13 @@ TEST(RoutingSolve, LargerProblemsFeasibleOpenAndClosedSymmetricAndAsymmetric) {
   };
   for (size_t ci = 0; ci < cases.size(); ++ci) {
     Problem p = make(cases[ci], 11 + ci);
-    p.time_limit_ms = 30;
+    p.max_iterations = 20;     // an iteration budget, so a slow (sanitizer, loaded) machine still searches
+    p.time_limit_ms = 60000;
     const Solution s = solve(p);
     SCOPED_TRACE("case " + std::to_string(ci));
     expect_feasible(p, s);
     EXPECT_EQ(s.status, SolveStatus::kFeasible);
-    EXPECT_GT(s.iterations, 0);
+    EXPECT_EQ(s.iterations, 20);
   }
 }
 
