@@ -10,9 +10,12 @@ function(muitare_test name)
     set(T_TIMEOUT 300)
   endif()
   file(RELATIVE_PATH rel ${CMAKE_SOURCE_DIR}/tests ${CMAKE_CURRENT_SOURCE_DIR})
+  # The environment goes through the test executor: gtest_discover_tests keeps only the first entry of
+  # an ENVIRONMENT list, and every test binary (discovery and runs) starts through the executor.
+  set_target_properties(${name} PROPERTIES CROSSCOMPILING_EMULATOR
+    "/usr/bin/env;MUITARE_SOURCE_DIR=${CMAKE_SOURCE_DIR};MUITARE_BUILD_DIR=${CMAKE_BINARY_DIR};MUITARE_REFERENCE_DATA=${MUITARE_REFERENCE_DATA}")
   gtest_discover_tests(${name}
     PROPERTIES LABELS "${rel}" TIMEOUT ${T_TIMEOUT}
-               ENVIRONMENT "MUITARE_SOURCE_DIR=${CMAKE_SOURCE_DIR};MUITARE_BUILD_DIR=${CMAKE_BINARY_DIR};MUITARE_REFERENCE_DATA=${MUITARE_REFERENCE_DATA}"
     DISCOVERY_TIMEOUT 60)
 endfunction()
 
