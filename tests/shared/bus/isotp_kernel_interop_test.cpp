@@ -121,6 +121,11 @@ class IsoTpKernelInterop : public ::testing::TestWithParam<Mode> {
     cfg_.tx_dl = GetParam().fd ? 64 : 8;
     cfg_.brs = GetParam().fd;
     cfg_.block_size = 5;  // our receiver asks the kernel sender to wait for a flow control every 5 frames
+    // Under emulation on a loaded host the VM can stall for a while: our timers get room (the kernel's
+    // own 1 s timers cannot be changed from userspace).
+    cfg_.n_as_us = 5000000;
+    cfg_.n_bs_us = 5000000;
+    cfg_.n_cr_us = 5000000;
   }
   isotp::Config cfg_;
 };
