@@ -13,7 +13,8 @@ option(MUITARE_SAN "Build with AddressSanitizer and UndefinedBehaviorSanitizer" 
 # Strict warnings everywhere; -ffp-contract=off so host and MCU builds give bit-identical floats.
 add_compile_options(-Wall -Wextra -Werror -ffp-contract=off)
 if(MUITARE_SAN)
-  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=all)
+  # vptr checks need RTTI, which the embedded libraries (-fno-rtti) do not have.
+  add_compile_options(-fsanitize=address,undefined -fno-sanitize=vptr -fno-omit-frame-pointer -fno-sanitize-recover=all)
   add_link_options(-fsanitize=address,undefined)
 endif()
 

@@ -73,7 +73,15 @@ void ServerLink::handle_frame(const can::Frame& f, TimeUs now) {
       proto::Heartbeat hb;
       if (!proto::is_agent(id.src)) ++counters_.unknown_sender;
       else if (proto::decode(f, hb) != Status::kOk) ++counters_.decode_errors;
-      else registry_.on_heartbeat(id.src, hb, now_s);
+      else {
+        registry_.on_heartbeat(id.src, hb, now_s);
+        // The acknowledgement is the agent's proof that the server is alive (its watchdog).
+        proto::Ack ack;
+        ack.acked_type = proto::MsgType::kHeartbeat;
+        ack.seq = hb.counter;
+        ack.detail = hb.session;
+        if (port_.send(proto::encode(ack, proto::kServerNode, id.src), now) == can::SendResult::kSent) ++counters_.acks_sent;
+      }
       break;
     }
     case proto::MsgType::kOdometryPose: {

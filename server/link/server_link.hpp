@@ -33,6 +33,7 @@ struct LinkCounters {
   uint64_t isotp_failures = 0;
   uint64_t commands_sent = 0;
   uint64_t acks_received = 0;
+  uint64_t acks_sent = 0;           // one per heartbeat: feeds the agent's watchdog
 };
 
 class ServerLink {

@@ -119,7 +119,8 @@ struct SimRun::Impl {
       r.config.node_id = static_cast<uint8_t>(i + 1);
       r.config.session = r.session;
       r.config.T_base_sensor = T_base_sensor;
-      r.config.watchdog_us = 3'000'000;
+      // The firmware is stepped once per physics step: its link task runs at that rate.
+      r.config.scheduler.link_period_us = static_cast<TimeUs>(options.scenario.physics_dt_s * 1e6);
       r.config.link.can_fd = !options.classic_can;
       r.config.link.bandwidth_bytes_per_s = options.bandwidth_bytes_per_s;
       if (r.agent->init(r.config, 0) != Status::kOk) throw std::invalid_argument("firmware configuration rejected");

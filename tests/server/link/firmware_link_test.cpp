@@ -123,3 +123,21 @@ TEST(FirmwareServerLink, GarbageFramesAreCountedNotFatal) {
 
 }  // namespace
 }  // namespace muitare::server
+
+namespace muitare::server {
+namespace {
+
+TEST(FirmwareServerLink, HeartbeatAcksKeepAnIdleAgentsWatchdogFed) {
+  Rig rig;
+  firmware::AgentConfig cfg;
+  cfg.node_id = 2;
+  cfg.auto_start = true;
+  ASSERT_EQ(rig.agent.init(cfg, 0), Status::kOk);
+  rig.run_for(5000000);  // 5 s, no keyframes, no paths: only heartbeats and their acks
+  EXPECT_GE(rig.link.counters().acks_sent, 8u);
+  EXPECT_EQ(rig.agent.counters().follower.watchdog_stops, 0u);
+  EXPECT_NE(rig.agent.state(), firmware::AgentState::kWatchdogStop);
+}
+
+}  // namespace
+}  // namespace muitare::server
