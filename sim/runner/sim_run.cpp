@@ -12,8 +12,8 @@
 #include "firmware/core/agent.hpp"
 #include "server/app/server.hpp"
 #include "server/report/cloud_io.hpp"
-#include "server/report/gnuplot.hpp"
 #include "shared/bus/mem/mem_bus.hpp"
+#include "sim/picture/top_view.hpp"
 #include "sim/simulation.hpp"
 
 namespace muitare::sim {
@@ -81,7 +81,7 @@ struct SimRun::Impl {
   double best_explored = 0;
   double last_progress_s = 0;
   std::string end_reason;
-  std::vector<std::pair<double, Eigen::Vector3d>> merge_marks;  // time, world position, for the picture
+  std::vector<std::pair<int, Eigen::Vector3d>> merge_marks;  // robot, its world position at the merge
   size_t merges_seen = 0;
 
   explicit Impl(const RunOptions& o) : options(o) {
@@ -183,7 +183,7 @@ struct SimRun::Impl {
     for (; merges_seen < merges.size(); ++merges_seen) {
       const int robot = merges[merges_seen].a.agent - 1;
       if (robot >= 0 && robot < static_cast<int>(robots.size()))
-        merge_marks.emplace_back(t, sim->T_W_base(robot).translation());
+        merge_marks.emplace_back(robot, sim->T_W_base(robot).translation());
     }
     const double explored = sim->explored_volume_m3();
     if (explored > best_explored + 1.0) {
@@ -246,40 +246,25 @@ struct SimRun::Impl {
               {"keyframe", task(firmware::TaskId::kKeyframe)}}}};
   }
 
+  // Top view of the world (height-shaded, free space tinted) with each robot's true path, its start
+  // (square) and the merge events (crosses, in the colour of the first agent of the merge).
   std::vector<std::string> write_trajectories(const std::string& dir) const {
-    std::ostringstream data;
-    for (size_t i = 0; i < robots.size(); ++i) {
-      for (const auto& p : sim->trajectory(static_cast<int>(i))) data << p.x() << ' ' << p.y() << '\n';
-      data << "\n\n";
+    try {
+      TopViewImage image(sim->world(), sim->ray_caster());
+      image.draw_free_space(sim->free_space());
+      for (size_t i = 0; i < robots.size(); ++i) {
+        std::vector<Eigen::Vector2d> xy;
+        for (const auto& p : sim->trajectory(static_cast<int>(i))) xy.emplace_back(p.x(), p.y());
+        image.draw_path(xy, robot_colour(static_cast<int>(i)));
+        if (!xy.empty()) image.draw_marker(xy.front(), robot_colour(static_cast<int>(i)), MarkerShape::kSquare, 8);
+      }
+      for (const auto& [robot, p] : merge_marks)
+        image.draw_marker(p.head<2>(), Rgb{0, 0, 0}, MarkerShape::kCross, 10);
+      image.write_png(dir + "/trajectories.png");
+    } catch (const std::exception& e) {
+      return {std::string("trajectories.png: ") + e.what()};
     }
-    for (const auto& [t, p] : merge_marks) data << p.x() << ' ' << p.y() << ' ' << t << '\n';
-    data << "\n\n";
-    const std::string dat = dir + "/trajectories.dat";
-    {
-      std::FILE* f = std::fopen(dat.c_str(), "w");
-      if (!f) return {"cannot write " + dat};
-      std::fputs(data.str().c_str(), f);
-      std::fclose(f);
-    }
-    std::ostringstream gp;
-    gp << "set terminal pngcairo size 900,900 noenhanced\nset output " << server::gnuplot_quote(dir + "/trajectories.png")
-       << "\nset size ratio -1\nset grid\nset key outside bottom center horizontal\n"
-       << "set xlabel 'x [m] (world)'\nset ylabel 'y [m] (world)'\nset title "
-       << server::gnuplot_quote(options.scenario.world + ": true trajectories and merge events") << "\nplot ";
-    for (size_t i = 0; i < robots.size(); ++i)
-      gp << server::gnuplot_quote(dat) << " index " << i << " with lines lw 2 title 'agent " << (i + 1) << "', ";
-    gp << server::gnuplot_quote(dat) << " index " << robots.size()
-       << " with points pt 7 ps 2 lc rgb 'black' title 'merge'\n";
-    std::vector<std::string> problems;
-    if (merge_marks.empty()) {
-      // gnuplot refuses an empty data block: plot the paths only.
-      std::string s = gp.str();
-      s = s.substr(0, s.rfind(", " + server::gnuplot_quote(dat) + " index " + std::to_string(robots.size()))) + "\n";
-      if (auto e = server::run_gnuplot(s); !e.empty()) problems.push_back("trajectories.png: " + e);
-    } else if (auto e = server::run_gnuplot(gp.str()); !e.empty()) {
-      problems.push_back("trajectories.png: " + e);
-    }
-    return problems;
+    return {};
   }
 
   RunOutcome finish(bool write) {
