@@ -80,8 +80,8 @@ struct ScenarioConfig {
   // Explicit start poses {x, y, z, yaw} (W), one per robot, instead of drawing them from the seed; z
   // picks the floor (the drivable surface nearest to it in that column). Tests and scripted scenarios.
   std::vector<std::array<double, 4>> explicit_starts;
-  // Only for mesh worlds: the mesh is in metres, z up. Start poses are drawn from walkable ground inside
-  // start_region (x0 y0 x1 y1 in the mesh frame); an empty region (all zero) means anywhere.
+  // Only for mesh worlds: the mesh is in metres, z up; its bounding box bounds the world. Start poses are
+  // drawn from drivable ground inside this rectangle (x0 y0 x1 y1, mesh frame); all zero means anywhere.
   double mesh_start_region[4] = {0, 0, 0, 0};
 };
 

@@ -92,6 +92,9 @@ Simulation::Simulation(const ScenarioConfig& config) : config_(config), impl_(st
   validate(config);
   Impl& s = *impl_;
   s.world = make_world(config.world, config.seed, config.size_scale);
+  const double* region = config.mesh_start_region;
+  if (config.world.rfind("mesh:", 0) == 0 && region[2] > region[0] && region[3] > region[1])
+    s.world.start_region = Eigen::Vector4d(region[0], region[1], region[2], region[3]);
   s.caster = std::make_unique<RayCaster>(s.world.mesh);
   s.free_space = std::make_unique<FreeSpaceGraph>(s.world, *s.caster);
   const std::vector<StartPose> starts = choose_start_poses(s.world, *s.free_space, config, derive_seed(config.seed, 1, 0));
@@ -268,6 +271,9 @@ const std::vector<Eigen::Vector3d>& Simulation::trajectory(int robot) const { re
 const ExploredVolume& Simulation::explored() const { return *impl_->explored; }
 double Simulation::explored_volume_m3() const { return impl_->explored->explored_m3(); }
 double Simulation::explorable_volume_m3() const { return impl_->explored->explorable_m3(); }
+double Simulation::explored_explorable_volume_m3() const {
+  return impl_->explored->explored_explorable_voxels() * impl_->explored->voxel_volume_m3();
+}
 
 Pose3f to_pose3f(const Eigen::Isometry3d& T) {
   const Eigen::Quaterniond q(T.rotation());

@@ -84,8 +84,9 @@ class Simulation {
   // True base positions (W), sampled every 0.1 s sim time, for pictures.
   const std::vector<Eigen::Vector3d>& trajectory(int robot) const;
   const ExploredVolume& explored() const;
-  double explored_volume_m3() const;
-  double explorable_volume_m3() const;
+  double explored_volume_m3() const;    // every voxel any lidar observed (also above 3 m, over walls)
+  double explorable_volume_m3() const;  // reference: free space up to 3 m above the robots' drivable ground
+  double explored_explorable_volume_m3() const;  // their intersection: explored / explorable is <= 1
 
  private:
   struct Impl;

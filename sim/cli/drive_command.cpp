@@ -62,7 +62,8 @@ int drive_command(int argc, char** argv) {
   image.write_png(out + "/paths.png");
   std::printf("world %s seed %llu robots %d sim_seconds %.1f wall_seconds %.2f x_realtime %.1f\n", sim.world().name.c_str(),
               static_cast<unsigned long long>(cfg.seed), cfg.robots, sim.sim_time(), wall, sim.sim_time() / std::max(wall, 1e-9));
-  std::printf("explored_m3 %.1f explorable_m3 %.1f\n", sim.explored_volume_m3(), sim.explorable_volume_m3());
+  std::printf("explored_m3 %.1f explorable_m3 %.1f explored_of_explorable_m3 %.1f\n", sim.explored_volume_m3(),
+              sim.explorable_volume_m3(), sim.explored_explorable_volume_m3());
   for (int i = 0; i < cfg.robots; ++i) {
     const RobotMetrics m = sim.robot_metrics(i);
     const Eigen::Isometry3d err = sim.T_W_Ai(i).inverse() * sim.T_W_base(i);

@@ -195,6 +195,28 @@ TEST(MeshWorld, LoadsObjAndDrives) {
   EXPECT_TRUE(saw_box);
 }
 
+TEST(MeshWorld, StartRegionIsHonoured) {
+  std::string obj = "v 0 0 0\nv 40 0 0\nv 40 40 0\nv 0 40 0\nf 1 2 3\nf 1 3 4\n";
+  ScenarioConfig cfg;
+  cfg.world = "mesh:" + write_file("muitare_sim_region.obj", obj);
+  cfg.robots = 3;
+  cfg.mesh_start_region[0] = 25;
+  cfg.mesh_start_region[1] = 5;
+  cfg.mesh_start_region[2] = 35;
+  cfg.mesh_start_region[3] = 15;
+  for (uint64_t seed : {1, 2, 3}) {
+    cfg.seed = seed;
+    Simulation sim(cfg);
+    for (int i = 0; i < 3; ++i) {
+      const Eigen::Vector3d p = sim.T_W_Ai(i).translation();
+      EXPECT_GE(p.x(), 25);
+      EXPECT_LE(p.x(), 35);
+      EXPECT_GE(p.y(), 5);
+      EXPECT_LE(p.y(), 15);
+    }
+  }
+}
+
 TEST(MeshWorld, MissingEmptyAndDegenerateMeshesAreClearErrors) {
   ScenarioConfig cfg;
   cfg.robots = 1;
