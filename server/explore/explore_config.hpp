@@ -59,6 +59,7 @@ struct ExploreConfig {
   int roadmap_block_cells = 4;        // roadmap nodes: one per connected ground patch of 4 x 4 columns
   double cell_anchor_radius_m = 8;    // a cell without reachable ground is reached via a roadmap node this close
   int global_time_limit_ms = 5;       // routing solver time limit per call
+  int global_max_iterations = 0;      // > 0: the solver also stops after this many iterations (reproducible)
   uint64_t seed = 1;                  // all randomness (set cover, routing) derives from this
 
   // --- Replanning and completion -------------------------------------------------------------------------

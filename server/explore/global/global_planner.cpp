@@ -147,6 +147,7 @@ GlobalPlan GlobalPlanner::plan(const WorldModel& world, const NavGraph& nav, con
     p.depots = depots_local;
     p.closed_tours = false;
     p.time_limit_ms = cfg.global_time_limit_ms;
+    p.max_iterations = cfg.global_max_iterations;
     p.seed = req.seed;
     p.warm_start = warm;
     return routing::solve(p);
