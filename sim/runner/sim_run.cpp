@@ -185,7 +185,7 @@ struct SimRun::Impl {
       if (robot >= 0 && robot < static_cast<int>(robots.size()))
         merge_marks.emplace_back(robot, sim->T_W_base(robot).translation());
     }
-    const double explored = sim->explored_volume_m3();
+    const double explored = sim->explored_explorable_volume_m3();
     if (explored > best_explored + 1.0) {
       best_explored = explored;
       last_progress_s = t;
@@ -277,7 +277,7 @@ struct SimRun::Impl {
     rep.sim_time_s = sim->sim_time();
     rep.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
     rep.exploration_time_s = server->exploration_complete_time_s();
-    rep.explored_volume_m3 = sim->explored_volume_m3();
+    rep.explored_volume_m3 = sim->explored_explorable_volume_m3();
     rep.explorable_volume_m3 = sim->explorable_volume_m3();
     rep.end_reason = end_reason.empty() ? "stopped" : end_reason;
     for (const auto& m : server->merges()) {
@@ -362,7 +362,7 @@ SimRun::~SimRun() = default;
 void SimRun::step() { impl_->step(); }
 bool SimRun::finished() const { return impl_->finished(); }
 double SimRun::sim_time_s() const { return impl_->sim->sim_time(); }
-double SimRun::explored_m3() const { return impl_->sim->explored_volume_m3(); }
+double SimRun::explored_m3() const { return impl_->sim->explored_explorable_volume_m3(); }
 int SimRun::merges() const { return static_cast<int>(impl_->server->merges().size()); }
 RunOutcome SimRun::finish() { return impl_->finish(true); }
 

@@ -32,7 +32,7 @@ class SimRun {
   void step();            // one physics step of every part
   bool finished() const;  // complete (and returned), time cap, or no progress
   double sim_time_s() const;
-  double explored_m3() const;
+  double explored_m3() const;  // explored part of the explorable volume (ground truth)
   int merges() const;
   // Builds the report (and writes it unless dir is empty).
   RunOutcome finish();
