@@ -44,7 +44,7 @@ fuzz: setup
 	@tools/run-fuzz $(FUZZ_SECONDS)
 
 run: setup all
-	@$(BUILD)/bin/muitare-sim run garage --strategy mui-tare --agents 3 --seed 1 --out runs
+	@$(BUILD)/bin/muitare-sim run garage --strategy mui-tare --agents 3 --seed 1 --time-cap 900 --out runs
 
 mcu: setup
 	@firmware/mcu/run build-mcu

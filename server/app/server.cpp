@@ -216,6 +216,7 @@ void Server::plan_and_send(double now_s, const std::vector<SubmapView>& submaps)
 
   bool all_complete = !planners_.empty() && verifying.empty();
   bool all_done = all_complete;
+  std::set<AgentId> judged;  // agents planned in a sub-map that gave a verdict this cycle
   for (const auto& sm : submaps) {
     auto slot_it = planners_.find(sm.id);
     if (slot_it == planners_.end()) continue;
@@ -231,12 +232,16 @@ void Server::plan_and_send(double now_s, const std::vector<SubmapView>& submaps)
       slot.planner->set_agent_pose(seg.agent, T_M_A * *pose);
       agents.push_back(seg.agent);
     }
-    if (agents.empty()) continue;
+    if (agents.empty()) {
+      all_complete = false;  // nobody to plan for here (offline, no pose yet): no verdict on this sub-map
+      continue;
+    }
     const explore::PlanResult result = slot.planner->plan(now_s, agents, plan_mode_of(config_.strategy));
     stats_.plan_local_ms.push_back(result.local_ms);
     stats_.plan_global_ms.push_back(result.global_ms);
     if (!result.exploration_complete) all_complete = false;
     for (const auto& ap : result.agents) {
+      judged.insert(ap.agent);
       if (ap.status != explore::AgentStatus::kDone) all_done = false;
       const Eigen::Isometry3d T_A_M =
           slot.T_M_A.at(SegmentId{ap.agent, session_of_[ap.agent]}).inverse();
@@ -248,6 +253,10 @@ void Server::plan_and_send(double now_s, const std::vector<SubmapView>& submaps)
       send_waypoints_A(ap.agent, path_A, flags);
     }
   }
+  // Complete only when every agent that joined was planned in a sub-map that says so: an agent whose
+  // keyframes have not arrived yet has a map of its own still to explore.
+  for (const auto& [agent, session] : session_of_)
+    if (!judged.count(agent)) all_complete = all_done = false;
   if (all_complete && !complete_time_s_) complete_time_s_ = now_s;
   all_done_ = all_complete && all_done;
 }

@@ -77,3 +77,53 @@ TEST(SimRun, BadOptionsAreRefusedWithAReason) {
 
 }  // namespace
 }  // namespace muitare::sim
+
+namespace muitare::sim {
+namespace {
+
+// Every strategy runs end to end on the small world: the robots explore, the report parses.
+class EveryStrategy : public ::testing::TestWithParam<server::Strategy> {};
+
+TEST_P(EveryStrategy, ExploresAndReports) {
+  const std::string name = server::to_string(GetParam());
+  RunOptions o = small_run("strategy-" + name, GetParam(), 2, 40);
+  const RunOutcome out = run_simulation(o);
+  for (const auto& p : out.problems) ADD_FAILURE() << p;
+  ASSERT_TRUE(out.report.explored_volume_m3 && out.report.explorable_volume_m3);
+  EXPECT_GT(*out.report.explored_volume_m3, 0.3 * *out.report.explorable_volume_m3) << out.report.end_reason;
+  EXPECT_GT(out.report.plan_local_ms.count, 0u);
+  std::ifstream in(out.dir + "/summary.json");
+  const auto j = nlohmann::json::parse(in);
+  EXPECT_EQ(j["strategy"], name);
+  EXPECT_EQ(j["merges"].size(), out.report.merges.size());
+  for (const auto& f : j["firmware"]) EXPECT_GT(f["keyframes_sent"].get<int>(), 0);
+}
+
+INSTANTIATE_TEST_SUITE_P(Strategies, EveryStrategy,
+                         ::testing::Values(server::Strategy::kMuiTare, server::Strategy::kMtare, server::Strategy::kTrust,
+                                           server::Strategy::kSmmr, server::Strategy::kTare),
+                         [](const auto& info) {
+                           std::string n = server::to_string(info.param);
+                           for (char& c : n)
+                             if (c == '-') c = '_';
+                           return n;
+                         });
+
+// Faults on the bus and a firmware reboot: the run goes on, what was injected is counted.
+TEST(SimRun, SurvivesFrameLossAndAReboot) {
+  RunOptions o = small_run("faults", server::Strategy::kMuiTare, 2, 40);
+  o.faults.loss_probability = 0.1;
+  o.reboots.push_back({1, 4.0});  // early: the small world may be explored within 10 s
+  const RunOutcome out = run_simulation(o);
+  for (const auto& p : out.problems) ADD_FAILURE() << p;
+  const auto& r = out.report;
+  EXPECT_GT(r.sim_time_s, 4.0);
+  EXPECT_GT(r.extra["faults_injected"]["lost"].get<uint64_t>(), 50u);
+  EXPECT_EQ(r.firmware[1]["session"], 2);
+  ASSERT_TRUE(r.explored_volume_m3 && r.explorable_volume_m3);
+  EXPECT_GT(*r.explored_volume_m3, 0.3 * *r.explorable_volume_m3);
+  for (const auto& f : r.firmware) EXPECT_EQ(f["paths_rejected_malformed"], 0);
+}
+
+}  // namespace
+}  // namespace muitare::sim
