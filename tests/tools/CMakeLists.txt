@@ -1,11 +1,5 @@
 # Tests of the CAN tools (tools/canbus, tools/candump, tools/cansend, tools/vcan-vm).
 
-# tests/shared/CMakeLists.txt lists only core/ so far; until it adds its subfolders, the bus tests are
-# added from here (the guard keeps this harmless once it does).
-if(NOT TARGET test_shared_bus AND EXISTS ${CMAKE_SOURCE_DIR}/tests/shared/bus/CMakeLists.txt)
-  add_subdirectory(${CMAKE_SOURCE_DIR}/tests/shared/bus ${CMAKE_BINARY_DIR}/tests/shared/bus)
-endif()
-
 muitare_test(test_tools_can SOURCES can_tools_test.cpp LIBS muitare_bus)
 add_dependencies(test_tools_can muitare-canbus muitare-candump muitare-cansend)
 if(TARGET muitare_protocol)  # candump's decoded column, checked with a real catalog frame
