@@ -64,6 +64,7 @@ struct RobotRuntime {
   // Per step scratch for the lidar passes.
   Eigen::Isometry3d T_W_sensor = Eigen::Isometry3d::Identity();
   std::vector<Eigen::Isometry3d> T_box_W_others;
+  std::vector<Eigen::Vector2d> centres_W_others;  // box centres (x, y) for the per-column pre-check
 };
 
 struct ColumnJob {
@@ -113,7 +114,7 @@ Simulation::Simulation(const ScenarioConfig& config) : config_(config), impl_(st
     const int index = s.physics->add_robot(starts[i].ground, starts[i].yaw_rad);
     const Eigen::Isometry3d T_W_base = s.physics->state(index).T_W_base;
     RobotRuntime r{T_W_base, T_W_base, DriftModel(config.odometry, derive_seed(config.seed, 2, i)),
-                   std::mt19937_64(derive_seed(config.seed, 3, i)), {}, 0, {}, {}, false, {}, {}, {}};
+                   std::mt19937_64(derive_seed(config.seed, 3, i)), {}, 0, {}, {}, false, {}, {}, {}, {}};
     r.trajectory.push_back(T_W_base.translation());
     s.robots.push_back(std::move(r));
   }
@@ -173,6 +174,7 @@ void Simulation::step() {
     RobotRuntime& r = s.robots[i];
     r.T_W_sensor = s.physics->state(i).T_W_base * s.T_base_sensor;
     r.T_box_W_others.clear();
+    r.centres_W_others.clear();
     for (int j = 0; j < n; ++j) {
       if (j == i) continue;
       const Eigen::Isometry3d& T = s.physics->state(j).T_W_base;
@@ -180,6 +182,7 @@ void Simulation::step() {
         Eigen::Isometry3d T_W_box = T;
         T_W_box.translation() += T.linear() * s.robot_box_centre;
         r.T_box_W_others.push_back(T_W_box.inverse());
+        r.centres_W_others.push_back(T_W_box.translation().head<2>());
       }
     }
     for (uint64_t k = r.columns_done; k < target; ++k) s.jobs.push_back({i, k});
@@ -198,12 +201,16 @@ void Simulation::step() {
       for (int c = 0; c < channels; ++c) dirs_W[c] = R * dirs_s[c];
       float* dist = &s.distances[jb * channels];
       s.caster->cast_distances(o, dirs_W.data(), channels, 0.0f, static_cast<float>(lc.max_range_m), dist);
-      for (int c = 0; c < channels; ++c) {
-        double d = dist[c] < 0 ? std::numeric_limits<double>::infinity() : dist[c];
-        for (const auto& T_box_W : r.T_box_W_others)
-          d = std::min(d, ray_box(T_box_W, s.robot_box_half, o.cast<double>(), dirs_W[c].cast<double>(),
-                                  std::min(d, lc.max_range_m)));
-        dist[c] = std::isfinite(d) ? static_cast<float>(d) : -1.0f;
+      // Other robots: only those whose bounding circle the column's vertical plane passes through.
+      const Eigen::Vector2d col_xy = dirs_W[0].head<2>().cast<double>().normalized();
+      for (size_t b = 0; b < r.T_box_W_others.size(); ++b) {
+        const Eigen::Vector2d v = r.centres_W_others[b] - o.head<2>().cast<double>();
+        if (v.dot(col_xy) < -1.0 || std::abs(v.x() * col_xy.y() - v.y() * col_xy.x()) > 0.8) continue;
+        for (int c = 0; c < channels; ++c) {
+          const double d = dist[c] < 0 ? lc.max_range_m : dist[c];
+          const double t = ray_box(r.T_box_W_others[b], s.robot_box_half, o.cast<double>(), dirs_W[c].cast<double>(), d);
+          if (t < d || (dist[c] < 0 && t <= d)) dist[c] = static_cast<float>(t);
+        }
       }
     }
   });
