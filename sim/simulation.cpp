@@ -212,14 +212,17 @@ void Simulation::step() {
           if (t < d || (dist[c] < 0 && t <= d)) dist[c] = static_cast<float>(t);
         }
       }
+      // Coverage from the noise-free ranges (a set union: the same whichever lane marks first).
+      if (static_cast<int>(job.column % s.lidar->columns()) % config_.coverage.column_stride == 0)
+        for (int c = 0; c < channels; ++c)
+          s.explored->observe_ray(o.cast<double>(), dirs_W[c].cast<double>(), dist[c] >= 0 ? dist[c] : lc.max_range_m,
+                                  dist[c] >= 0);
     }
   });
   const int columns = s.lidar->columns();
   size_t jb = 0;
   for (int i = 0; i < n; ++i) {
     RobotRuntime& r = s.robots[i];
-    const Eigen::Matrix3d R = r.T_W_sensor.linear();
-    const Eigen::Vector3d o = r.T_W_sensor.translation();
     const Pose3f odom = to_pose3f(r.drift.T_A_base());
     while (r.columns_done < target) {
       const uint64_t scan = r.columns_done / columns;
@@ -236,11 +239,8 @@ void Simulation::step() {
         const int col = static_cast<int>(k % columns);
         const Eigen::Vector3f* dirs_s = s.lidar->column_directions(col);
         const float* dist = &s.distances[jb * channels];
-        const bool cover = col % config_.coverage.column_stride == 0;
         for (int c = 0; c < channels; ++c) {
-          const bool hit = dist[c] >= 0;
-          if (cover) s.explored->observe_ray(o, R * dirs_s[c].cast<double>(), hit ? dist[c] : lc.max_range_m, hit);
-          if (!hit) continue;
+          if (dist[c] < 0) continue;
           const double noisy = dist[c] + lc.range_noise_stddev_m * r.normal(r.noise_rng);
           if (noisy < lc.min_range_m || noisy > lc.max_range_m) continue;
           const Eigen::Vector3f p = dirs_s[c] * static_cast<float>(noisy);

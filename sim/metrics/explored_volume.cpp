@@ -14,10 +14,12 @@ ExploredVolume::ExploredVolume(const Aabb& bounds, double voxel_m, double covera
 }
 
 void ExploredVolume::mark(size_t i) {
-  if (flags_[i] & kExplored) return;
-  flags_[i] |= kExplored;
-  ++explored_;
-  if (flags_[i] & kExplorable) ++explored_and_explorable_;
+  std::atomic_ref<uint8_t> flag(flags_[i]);
+  if (flag.load(std::memory_order_relaxed) & kExplored) return;
+  const uint8_t before = flag.fetch_or(kExplored, std::memory_order_relaxed);
+  if (before & kExplored) return;  // the other lane was first
+  explored_.fetch_add(1, std::memory_order_relaxed);
+  if (before & kExplorable) explored_and_explorable_.fetch_add(1, std::memory_order_relaxed);
 }
 
 void ExploredVolume::set_explorable(const Eigen::Vector3d& p) {
@@ -29,7 +31,7 @@ void ExploredVolume::set_explorable(const Eigen::Vector3d& p) {
   if (f & kExplorable) return;
   f |= kExplorable;
   ++explorable_;
-  if (f & kExplored) ++explored_and_explorable_;
+  if (f & kExplored) explored_and_explorable_.fetch_add(1);
 }
 
 void ExploredVolume::observe_ray(const Eigen::Vector3d& origin, const Eigen::Vector3d& dir, double range, bool hit) {
