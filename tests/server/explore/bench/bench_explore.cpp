@@ -1,6 +1,6 @@
 // bench-explore: planner runtime per call on a large synthetic world with 3 agents (cooperative), and the
 // keyframe replay cost a merge pays. Prints "BENCH explore.<name> <value> <unit>"; MUITARE_BENCH_ONLY
-// (a name prefix) skips the rest. Options: --time S (simulated seconds, default 300).
+// (a name prefix) skips the rest. Options: --time S (simulated seconds, default 200).
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
@@ -18,9 +18,14 @@ const char* only() {
   const char* o = std::getenv("MUITARE_BENCH_ONLY");
   return o ? o : "";
 }
-bool wanted(const std::string& name) { return name.rfind(only(), 0) == 0 || std::string(only()).rfind(name, 0) == 0; }
+// Whether a name (or a group of names) "explore.<name>..." can match the prefix asked for.
+bool wanted(const std::string& name) {
+  const std::string full = "explore." + name, o = only();
+  return full.rfind(o, 0) == 0 || o.rfind(full, 0) == 0;
+}
 void print(const std::string& name, double v, const char* unit) {
-  if (name.rfind(only(), 0) == 0) std::printf("BENCH explore.%s %.3f %s\n", name.c_str(), v, unit);
+  const std::string full = "explore." + name;
+  if (full.rfind(only(), 0) == 0) std::printf("BENCH %s %.3f %s\n", full.c_str(), v, unit);
 }
 double quantile(std::vector<double> v, double q) {
   if (v.empty()) return 0;
@@ -30,10 +35,12 @@ double quantile(std::vector<double> v, double q) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  double sim_time = 300;
+  double sim_time = 200;
   for (int i = 1; i + 1 < argc; ++i)
     if (std::strcmp(argv[i], "--time") == 0) sim_time = std::atof(argv[i + 1]);
-  if (!wanted("local") && !wanted("global") && !wanted("world") && !wanted("replay") && !wanted("coverage")) return 0;
+  if (!wanted("local") && !wanted("global") && !wanted("world") && !wanted("replay") && !wanted("coverage") &&
+      !wanted("sim_time"))
+    return 0;
   // 140 m x 130 m (the garage's footprint), 7 x 6 rooms with doors, a pillar grid every 8 m.
   const test::SyntheticWorld world = test::SyntheticWorld::deck(140, 130, 7, 6, 8);
   test::RunOptions o;
