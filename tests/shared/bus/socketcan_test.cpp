@@ -163,8 +163,20 @@ TEST(SocketCan, ManyFramesInOrder) {
   auto b = SocketCanPort::open(iface(), {}, &e);
   ASSERT_NE(b, nullptr);
   constexpr uint32_t kFrames = 5000;
+  // At most this many frames in flight: a socket's receive buffer is finite, and on a slow (emulated)
+  // machine the kernel may deliver a whole burst before the reader runs; beyond the buffer vcan drops,
+  // as a real bus's receiver would. In-order, lossless delivery is what is tested, within that window.
+  constexpr uint32_t kWindow = 64;
   uint32_t next = 0;
   for (uint32_t i = 0; i < kFrames; ++i) {
+    while (i - next >= kWindow) {
+      can::Frame g;
+      ASSERT_TRUE(receive_wait(*b, g, 1000)) << "frame " << next << " never arrived";
+      uint32_t seq;
+      std::memcpy(&seq, g.data, 4);
+      ASSERT_EQ(seq, next);
+      ++next;
+    }
     can::Frame f = fd_frame(0x42, 8, 0);
     std::memcpy(f.data, &i, 4);
     ASSERT_EQ(a->send(f, monotonic_now_us() + 1000000), can::SendResult::kSent);
