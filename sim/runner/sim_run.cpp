@@ -106,6 +106,10 @@ struct SimRun::Impl {
     sc.oracle_merge = options.oracle_merge;
     sc.link.isotp.tx_dl = options.classic_can ? 8 : 64;
     sc.explore.seed = options.scenario.seed;
+    // A run is deterministic for its seed: the routing solver stops on an iteration budget, with the
+    // clock only as a far safety bound, so a slower machine plans the same routes.
+    sc.explore.global_max_iterations = 100;
+    sc.explore.global_time_limit_ms = 1000;
     server_port = bus->attach();
     server = std::make_unique<server::Server>(sc, *server_port);
 

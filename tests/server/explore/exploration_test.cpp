@@ -14,6 +14,10 @@ RunResult run(const SyntheticWorld& w, std::vector<Eigen::Vector3d> starts, Plan
   o.starts = std::move(starts);
   o.mode = mode;
   o.max_time_s = max_t;
+  // The routing solver stops on an iteration budget, not on the clock, so the run is the same on a slow
+  // (sanitizer, loaded) machine as on a fast one.
+  o.config.global_time_limit_ms = 60000;
+  o.config.global_max_iterations = 100;
   const RunResult r = run_exploration(w, o);
   double dist = 0;
   for (double d : r.distance_m) dist += d;
