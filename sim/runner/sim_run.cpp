@@ -6,7 +6,6 @@
 #include <cmath>
 #include <cstdio>
 #include <map>
-#include <sstream>
 #include <stdexcept>
 
 #include "firmware/core/agent.hpp"
