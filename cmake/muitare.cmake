@@ -23,3 +23,14 @@ endfunction()
 function(muitare_embedded target)
   target_compile_options(${target} PRIVATE ${MUITARE_EMBEDDED_FLAGS})
 endfunction()
+
+# muitare_add_subfolders(): adds every folder below the current one that has a CMakeLists.txt, in name
+# order. Each room owns its CMakeLists.txt and appears here as soon as it exists.
+macro(muitare_add_subfolders)
+  file(GLOB _muitare_subfolders LIST_DIRECTORIES true ${CMAKE_CURRENT_SOURCE_DIR}/*)
+  foreach(_muitare_dir ${_muitare_subfolders})
+    if(IS_DIRECTORY ${_muitare_dir} AND EXISTS ${_muitare_dir}/CMakeLists.txt)
+      add_subdirectory(${_muitare_dir})
+    endif()
+  endforeach()
+endmacro()

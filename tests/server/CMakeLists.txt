@@ -1,6 +1,1 @@
-file(GLOB _rooms LIST_DIRECTORIES true ${CMAKE_CURRENT_SOURCE_DIR}/*)
-foreach(dir ${_rooms})
-  if(IS_DIRECTORY ${dir} AND EXISTS ${dir}/CMakeLists.txt)
-    add_subdirectory(${dir})
-  endif()
-endforeach()
+muitare_add_subfolders()
