@@ -1,6 +1,6 @@
 # Routing solver tests (server/routing) and the muitare-mtsp command's end-to-end test.
 # The env vars from muitare_test() are the first choice; the compile-time paths below are a fallback
-# (gtest_discover_tests currently passes only the first of the ENVIRONMENT entries).
+# for running the test binaries by hand, outside ctest.
 muitare_test(test_server_routing
   SOURCES mdvrp_test.cpp search_test.cpp tsplib_test.cpp
   LIBS muitare_routing muitare_routing_tsplib)
