@@ -1,4 +1,11 @@
 cmake_minimum_required(VERSION 3.25)
+# ccache when present: several build trees (build, build-san, per-developer trees) share compiled
+# objects; CCACHE_BASEDIR makes the cache keys independent of the tree's absolute path.
+find_program(MUITARE_CCACHE ccache)
+if(MUITARE_CCACHE AND NOT CMAKE_CXX_COMPILER_LAUNCHER)
+  set(CMAKE_CXX_COMPILER_LAUNCHER ${CMAKE_COMMAND} -E env CCACHE_BASEDIR=${CMAKE_SOURCE_DIR} ${MUITARE_CCACHE})
+  set(CMAKE_C_COMPILER_LAUNCHER ${CMAKE_COMMAND} -E env CCACHE_BASEDIR=${CMAKE_SOURCE_DIR} ${MUITARE_CCACHE})
+endif()
 project(muitare CXX C)
 
 set(CMAKE_CXX_STANDARD 20)
