@@ -7,6 +7,9 @@
 #   make run        the default simulation run (full-size garage, 3 agents, mui-tare)
 #   make mcu        Cortex-M4 build of the firmware, run under QEMU on golden vectors
 #   make fuzz [FUZZ_SECONDS=n] run the libFuzzer targets for a bounded time
+#   make hil        hardware-in-loop: server, agents and simulator as processes on a CAN bus
+#   make budget [BUDGET_ARGS=...]       timing budgets (budgets.yaml): measured vs budget, one table
+#   make experiments [EXPERIMENTS_ARGS=...]  the paper's comparison matrix -> docs/results.md tables
 #   make clean
 SHELL := /bin/bash
 SAN ?= 0
@@ -22,6 +25,8 @@ JOBS ?= $(shell nproc)
 ONLY ?=
 FUZZ_SECONDS ?= 20
 CTEST_ARGS ?=
+BUDGET_ARGS ?=
+EXPERIMENTS_ARGS ?=
 
 .PHONY: all setup configure test bench run fuzz clean hil mcu budget vcan-vm experiments
 
@@ -51,6 +56,15 @@ mcu: setup
 
 vcan-vm: setup all
 	@tools/vcan-vm/run $(BUILD)
+
+hil: setup all
+	@tools/hil/run $(BUILD)
+
+budget: all
+	@tools/budget/run $(BUILD) $(BUDGET_ARGS)
+
+experiments: setup all
+	@tools/experiments/run $(BUILD) $(EXPERIMENTS_ARGS)
 
 clean:
 	rm -rf build build-san build-fuzz build-mcu
