@@ -6,6 +6,7 @@
 #include <sys/un.h>
 #include <unistd.h>
 
+#include <cstdio>
 #include <cstring>
 
 #include "shared/bus/fd_send.hpp"
@@ -18,12 +19,16 @@ UserspaceBusPort::~UserspaceBusPort() {
   if (fd_ >= 0) ::close(fd_);
 }
 
-std::unique_ptr<UserspaceBusPort> UserspaceBusPort::open(const char* name, const PortOptions& options,
-                                                         ErrorText* error) {
+UserspaceBusPort::UserspaceBusPort(int fd, const char* name, const PortOptions& options)
+    : fd_(fd), options_(options) {
+  std::snprintf(name_, sizeof(name_), "%s", name);
+}
+
+int UserspaceBusPort::connect_bus(const char* name, const PortOptions& options, ErrorText* error) {
   const int fd = ::socket(AF_UNIX, SOCK_SEQPACKET | SOCK_CLOEXEC, 0);
   if (fd < 0) {
     MUITARE_BUS_ERROR(error, "bus:%s: socket(AF_UNIX, SOCK_SEQPACKET) failed: %s", name, strerror(errno));
-    return nullptr;
+    return -1;
   }
   sockaddr_un addr{};
   const socklen_t len = userspace::make_socket_address(name, addr);
@@ -40,20 +45,50 @@ std::unique_ptr<UserspaceBusPort> UserspaceBusPort::open(const char* name, const
       MUITARE_BUS_ERROR(error, "bus:%s: connect failed: %s", name, strerror(e));
     }
     ::close(fd);
-    return nullptr;
+    return -1;
   }
   userspace::Hello hello;
   hello.flags = options.receive_own ? userspace::kHelloReceiveOwn : 0;
   if (::send(fd, &hello, sizeof(hello), MSG_NOSIGNAL) != static_cast<ssize_t>(sizeof(hello))) {
     MUITARE_BUS_ERROR(error, "bus:%s: greeting the bus failed: %s", name, strerror(errno));
     ::close(fd);
-    return nullptr;
+    return -1;
   }
-  return std::unique_ptr<UserspaceBusPort>(new UserspaceBusPort(fd, options));
+  return fd;
+}
+
+std::unique_ptr<UserspaceBusPort> UserspaceBusPort::open(const char* name, const PortOptions& options,
+                                                         ErrorText* error) {
+  const int fd = connect_bus(name, options, error);
+  if (fd < 0) return nullptr;
+  return std::unique_ptr<UserspaceBusPort>(new UserspaceBusPort(fd, name, options));
+}
+
+void UserspaceBusPort::mark_disconnected() {
+  if (!disconnected_) ++disconnects_;
+  disconnected_ = true;
+  if (fd_ >= 0) ::close(fd_);
+  fd_ = -1;
+  batch_next_ = batch_count_ = 0;
+  eof_after_batch_ = false;
+  last_attempt_us_ = monotonic_now_us();  // the first attempt one interval after the loss
+}
+
+bool UserspaceBusPort::try_reconnect() {
+  if (!disconnected_) return true;
+  const TimeUs now = monotonic_now_us();
+  if (now - last_attempt_us_ < kReconnectIntervalUs) return false;
+  last_attempt_us_ = now;
+  const int fd = connect_bus(name_, options_, nullptr);
+  if (fd < 0) return false;
+  fd_ = fd;
+  disconnected_ = false;
+  ++reconnects_;
+  return true;
 }
 
 can::SendResult UserspaceBusPort::send(const can::Frame& frame, TimeUs deadline_us) {
-  if (disconnected_ || !frame_is_valid(frame)) {
+  if (!try_reconnect() || !frame_is_valid(frame)) {
     ++counters_.errors;
     return can::SendResult::kError;
   }
@@ -64,7 +99,7 @@ can::SendResult UserspaceBusPort::send(const can::Frame& frame, TimeUs deadline_
     case can::SendResult::kNoSpace: ++counters_.tx_overflows; break;
     case can::SendResult::kError:
       ++counters_.errors;
-      if (err == EPIPE || err == ECONNRESET || err == ENOTCONN) disconnected_ = true;
+      if (err == EPIPE || err == ECONNRESET || err == ENOTCONN) mark_disconnected();
       break;
   }
   return r;
@@ -88,7 +123,7 @@ bool UserspaceBusPort::refill() {
   if (got < 0) {
     if (errno == EAGAIN || errno == EWOULDBLOCK) return false;
     ++counters_.errors;
-    if (errno == ECONNRESET || errno == ENOTCONN) disconnected_ = true;
+    if (errno == ECONNRESET || errno == ENOTCONN) mark_disconnected();
     return false;
   }
   // Keep the valid frames, in order; a zero-length read is the end of the connection.
@@ -112,11 +147,11 @@ can::ReceiveResult UserspaceBusPort::receive(can::Frame& out, TimeUs* timestamp_
   for (;;) {
     if (batch_next_ == batch_count_) {
       if (eof_after_batch_) {  // the bus process closed the connection (it stopped)
-        eof_after_batch_ = false;
-        disconnected_ = true;
+        mark_disconnected();
         ++counters_.errors;
+        return can::ReceiveResult::kError;
       }
-      if (disconnected_) return can::ReceiveResult::kError;
+      if (!try_reconnect()) return can::ReceiveResult::kError;
       if (!refill()) return disconnected_ ? can::ReceiveResult::kError : can::ReceiveResult::kEmpty;
       continue;
     }
