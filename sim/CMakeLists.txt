@@ -34,3 +34,8 @@ target_link_libraries(muitare-sim PRIVATE muitare_sim muitare_runner)
 
 add_executable(bench-sim bench/bench_sim.cpp)
 target_link_libraries(bench-sim PRIVATE muitare_sim)
+
+# Hardware-in-loop (sim/hil/, issue #8): its CMakeLists.txt adds the `hil` subcommand to muitare-sim.
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/hil/CMakeLists.txt)
+  add_subdirectory(hil)
+endif()

@@ -19,6 +19,10 @@ void usage() {
                "             [--merge estimated|oracle] [--can fd|classic] [--time-cap S] [--bandwidth B/s]\n"
                "             [--loss P] [--duplicate P] [--reorder P] [--reboot ROBOT@S] [--scale F]\n"
                "             a full run: simulator, firmware and server over the in-process CAN bus\n"
+               "  hil NAME --bus socketcan:IF|bus:NAME [--agents N] [--seed S] [--scale F] [--duration-s S]\n"
+               "             [--lidar-port-base P] [--lidar-columns C] [--ground-truth FILE] [--picture PNG]\n"
+               "             [--placement random|far|near] [--progress auto|off]\n"
+               "             real time: drive controller CAN nodes 0x40+k and VLP-16 UDP to 127.0.0.1:P+k-1\n"
                "NAME: rooms, loop, campus-patch, campus, garage, mesh:<file>\n");
 }
 
@@ -34,6 +38,7 @@ int main(int argc, char** argv) {
     if (!std::strcmp(argv[1], "world")) return cli::world_command(argc - 1, argv + 1);
     if (!std::strcmp(argv[1], "drive")) return cli::drive_command(argc - 1, argv + 1);
     if (!std::strcmp(argv[1], "run")) return cli::run_command(argc - 1, argv + 1);
+    if (!std::strcmp(argv[1], "hil")) return cli::hil_command(argc - 1, argv + 1);
     std::fprintf(stderr, "muitare-sim: unknown command '%s'\n", argv[1]);
     usage();
     return 2;

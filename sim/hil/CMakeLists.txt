@@ -1,0 +1,17 @@
+# sim/hil: the simulator as the robots' hardware (`muitare-sim hil`): drive controller CAN nodes, VLP-16
+# lidar packets over UDP, real-time pacing, ground truth for the server's report.
+find_package(nlohmann_json 3 REQUIRED)
+
+add_library(muitare_sim_hil STATIC
+  drive_node.cpp
+  drive_bus.cpp
+  realtime_pacer.cpp
+  ground_truth_log.cpp
+  hil_run.cpp
+  lidar_output_factory.cpp
+)
+target_link_libraries(muitare_sim_hil PUBLIC muitare_sim muitare_bus muitare_protocol PRIVATE nlohmann_json::nlohmann_json)
+
+# The `hil` subcommand of muitare-sim (sim/cli/hil_command.cpp) needs this library, so it joins here.
+target_sources(muitare-sim PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/../cli/hil_command.cpp)
+target_link_libraries(muitare-sim PRIVATE muitare_sim_hil)
