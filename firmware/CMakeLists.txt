@@ -29,8 +29,6 @@ add_executable(bench-fw bench/bench_fw.cpp)
 target_link_libraries(bench-fw PRIVATE muitare_firmware muitare_protocol)
 target_compile_definitions(bench-fw PRIVATE MUITARE_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 
-# muitare-agent: the core as a Linux process on a SocketCAN or userspace bus.
-if(TARGET muitare_bus)
-  add_executable(muitare-agent linux/main.cpp)
-  target_link_libraries(muitare-agent PRIVATE muitare_firmware muitare_protocol muitare_bus)
-endif()
+# muitare-agent: the core as a Linux process on a SocketCAN or userspace bus, with its VLP-16 lidar
+# source (firmware/linux/CMakeLists.txt).
+add_subdirectory(linux)

@@ -2,23 +2,28 @@
 //
 //   muitare-agent --bus socketcan:vcan0|bus:NAME --node N [--session S] [--drive can|none]
 //                 [--auto-start] [--watchdog-ms MS] [--bandwidth BYTES_PER_S] [--duration-s S]
-//                 [--stats-s S]
+//                 [--stats-s S] [--lidar vlp16:[ADDR:]PORT|none] [--lidar-mount inverted|upright]
+//                 [--lidar-xyz X,Y,Z]
 //
 // The server link and (with --drive can) the drive controller node share the bus: velocity commands
-// go to node 0x40+N, its WheelOdometry is integrated into the odometry pose. Lidar input: none yet
-// (the hardware-in-loop issue adds the simulator's lidar packets; Agent::on_scan_chunk is the entry).
+// go to node 0x40+N, its WheelOdometry is integrated into the odometry pose. The lidar is a Velodyne
+// VLP-16 sending data packets over UDP (firmware/linux/vlp16_udp_source.hpp): its chunks and scan ends
+// go into the core as the simulator's in-process run feeds them (sim/runner/sim_run.cpp). The default
+// mount is the simulator's: upside down (its lidar turns counter-clockwise), 0.45 m above the base.
 // Runs until SIGINT/SIGTERM or --duration-s; prints a counter line to stderr every --stats-s.
 #include <csignal>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
 #include <ctime>
+#include <poll.h>
 #include <string>
 #include <unistd.h>
 
 #include "firmware/core/agent.hpp"
 #include "firmware/core/drive/can_drive.hpp"
 #include "firmware/linux/split_port.hpp"
+#include "firmware/linux/vlp16_udp_source.hpp"
 #include "shared/bus/open_port.hpp"
 
 namespace {
@@ -41,12 +46,22 @@ struct NullDrive : Drive {
   void command(float, float) override {}
 };
 
+struct MonotonicClock : Clock {
+  TimeUs now_us() override { return bus::monotonic_now_us(); }
+};
+
+// The simulator's lidar mount (sim/simulation.cpp kSensorHeightAboveBase): 0.45 m above the base.
+constexpr float kDefaultLidarHeightM = 0.45f;
+// Chunks handed to the core per loop turn at most, so CAN keeps its turn during a packet flood.
+constexpr int kMaxChunksPerTurn = 8;
+
 int usage(const char* why) {
   std::fprintf(stderr,
                "muitare-agent: %s\n"
                "usage: muitare-agent --bus socketcan:IF|bus:NAME --node N [--session S] [--drive can|none]\n"
                "                     [--auto-start] [--watchdog-ms MS] [--bandwidth B_PER_S] [--duration-s S]\n"
-               "                     [--stats-s S]\n",
+               "                     [--stats-s S] [--lidar vlp16:[ADDR:]PORT|none]\n"
+               "                     [--lidar-mount inverted|upright] [--lidar-xyz X,Y,Z]\n",
                why);
   return 2;
 }
@@ -57,8 +72,23 @@ bool parse_uint(const char* s, unsigned long max, unsigned long& out) {
   return end != s && *end == '\0' && out <= max;
 }
 
-// Storage for the agent: a static object, as on the MCU (no heap once running).
+bool parse_xyz(const char* s, Vec3f& out) {
+  float v[3];
+  char* end = nullptr;
+  for (int k = 0; k < 3; ++k) {
+    v[k] = std::strtof(s, &end);
+    if (end == s || !(v[k] > -10.0f && v[k] < 10.0f)) return false;
+    if (k < 2 && *end != ',') return false;
+    s = end + 1;
+  }
+  if (*end != '\0') return false;
+  out = Vec3f{v[0], v[1], v[2]};
+  return true;
+}
+
+// Storage for the agent and the lidar source: static objects, as on the MCU (no heap once running).
 alignas(Agent) unsigned char g_agent_storage[sizeof(Agent)];
+alignas(linux_agent::Vlp16UdpSource) unsigned char g_lidar_storage[sizeof(linux_agent::Vlp16UdpSource)];
 
 }  // namespace
 
@@ -66,6 +96,10 @@ int main(int argc, char** argv) {
   std::string bus;
   unsigned long node = 0, session = 0, watchdog_ms = 1000, bandwidth = 20000, duration_s = 0, stats_s = 5;
   bool auto_start = false, can_drive = true;
+  std::string lidar_endpoint;  // empty: no lidar
+  sensor::Vlp16ScanAssembler::Config lidar_cfg;
+  lidar_cfg.mount = sensor::vlp16::Mount::kInverted;
+  Vec3f lidar_xyz{0.0f, 0.0f, kDefaultLidarHeightM};
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     const char* v = i + 1 < argc ? argv[i + 1] : nullptr;
@@ -95,6 +129,28 @@ int main(int argc, char** argv) {
       if (!need(86400 * 365, duration_s)) return usage("--duration-s takes seconds");
     } else if (a == "--stats-s") {
       if (!need(86400, stats_s)) return usage("--stats-s takes seconds");
+    } else if (a == "--lidar" && v != nullptr) {
+      const std::string l = v;
+      if (l.rfind("vlp16:", 0) == 0) {
+        linux_agent::UdpEndpoint e;
+        lidar_endpoint = l.substr(6);
+        if (linux_agent::parse_udp_endpoint(lidar_endpoint.c_str(), e) != Status::kOk)
+          return usage("--lidar takes vlp16:[IPV4:]PORT or none");
+      } else if (l == "none") {
+        lidar_endpoint.clear();
+      } else {
+        return usage("--lidar takes vlp16:[IPV4:]PORT or none");
+      }
+      ++i;
+    } else if (a == "--lidar-mount" && v != nullptr) {
+      const std::string m = v;
+      if (m == "inverted") lidar_cfg.mount = sensor::vlp16::Mount::kInverted;
+      else if (m == "upright") lidar_cfg.mount = sensor::vlp16::Mount::kUpright;
+      else return usage("--lidar-mount takes inverted or upright");
+      ++i;
+    } else if (a == "--lidar-xyz" && v != nullptr) {
+      if (!parse_xyz(v, lidar_xyz)) return usage("--lidar-xyz takes X,Y,Z in metres (|v| < 10)");
+      ++i;
     } else {
       return usage(("unknown or incomplete option " + a).c_str());
     }
@@ -120,15 +176,30 @@ int main(int argc, char** argv) {
   cfg.auto_start = auto_start;
   cfg.watchdog_us = static_cast<TimeUs>(watchdog_ms) * 1000u;
   cfg.link.bandwidth_bytes_per_s = static_cast<uint32_t>(bandwidth);
+  cfg.T_base_sensor.t = lidar_xyz;  // the rotation of the mount is the decoder's (lidar_cfg.mount)
   const TimeUs start = bus::monotonic_now_us();
   if (agent->init(cfg, start) != Status::kOk) {
     std::fprintf(stderr, "muitare-agent: invalid configuration\n");
     return 1;
   }
+  MonotonicClock clock;
+  linux_agent::Vlp16UdpSource* lidar = nullptr;
+  if (!lidar_endpoint.empty()) {
+    lidar = new (g_lidar_storage) linux_agent::Vlp16UdpSource(clock, lidar_cfg);
+    char why[160] = {};
+    if (lidar->open(lidar_endpoint.c_str(), why, sizeof why) != Status::kOk) {
+      std::fprintf(stderr, "muitare-agent: cannot open lidar vlp16:%s: %s\n", lidar_endpoint.c_str(), why);
+      lidar->~Vlp16UdpSource();
+      agent->~Agent();
+      return 1;
+    }
+  }
   std::signal(SIGINT, on_signal);
   std::signal(SIGTERM, on_signal);
-  std::fprintf(stderr, "muitare-agent: node %lu session %lu on %s, drive %s\n", node, session, bus.c_str(),
-               can_drive ? "can" : "none");
+  std::fprintf(stderr, "muitare-agent: node %lu session %lu on %s, drive %s, lidar %s%s%s\n", node, session,
+               bus.c_str(), can_drive ? "can" : "none", lidar != nullptr ? "vlp16:" : "none",
+               lidar != nullptr ? lidar_endpoint.c_str() : "",
+               lidar == nullptr ? "" : lidar_cfg.mount == sensor::vlp16::Mount::kInverted ? " (inverted)" : " (upright)");
 
   TimeUs next_stats = start + static_cast<TimeUs>(stats_s) * 1000000u;
   while (g_stop == 0) {
@@ -137,6 +208,11 @@ int main(int argc, char** argv) {
     agent->step(now);
     Pose3f T_A_B;
     if (split.take_odometry(T_A_B)) agent->on_odometry(T_A_B, now);
+    ScanChunk chunk;
+    for (int k = 0; lidar != nullptr && k < kMaxChunksPerTurn && lidar->next_chunk(chunk); ++k) {
+      agent->on_scan_chunk(chunk.points, chunk.count, chunk.stamp_us);
+      if (chunk.end_of_scan) agent->on_end_of_scan(chunk.stamp_us);
+    }
     if (stats_s != 0 && now >= next_stats) {
       next_stats += static_cast<TimeUs>(stats_s) * 1000000u;
       const AgentCounters& c = agent->counters();
@@ -149,10 +225,19 @@ int main(int argc, char** argv) {
                    c.follower.paths_rejected_malformed + c.follower.paths_rejected_stale +
                        c.follower.paths_rejected_session + c.follower.paths_rejected_not_running,
                    c.keyframe.sent, c.keyframe.made, c.follower.watchdog_stops, ctl.p99_ticks(), ctl.max_ticks);
+      if (lidar != nullptr) {
+        const sensor::Vlp16Counters& l = lidar->counters();
+        std::fprintf(stderr, "muitare-agent: lidar packets=%u ok=%u bad=%u dup=%u late=%u gaps=%u scans=%u points=%u\n",
+                     lidar->socket_counters().datagrams, l.accepted, l.rejected(), l.duplicates, l.out_of_order, l.gaps,
+                     l.scans, l.points);
+      }
     }
-    port->wait_readable(1);  // wake for frames, at the latest after 1 ms (the link task period is 2 ms)
+    // Wake for CAN frames or lidar datagrams, at the latest after 1 ms (the link task period is 2 ms).
+    pollfd fds[2] = {{port->poll_fd(), POLLIN, 0}, {lidar != nullptr ? lidar->poll_fd() : -1, POLLIN, 0}};
+    (void)::poll(fds, 2, 1);
   }
   drive_can.command(0.0f, 0.0f);  // leave the robot stopped
+  if (lidar != nullptr) lidar->~Vlp16UdpSource();
   agent->~Agent();
   return 0;
 }

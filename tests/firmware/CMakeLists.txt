@@ -23,3 +23,8 @@ if(TARGET muitare_bus)
   muitare_test(test_fw_membus SOURCES core/agent_membus_test.cpp LIBS muitare_firmware muitare_protocol muitare_bus)
   muitare_embedded(test_fw_membus)
 endif()
+
+# firmware/linux/ (muitare-agent's Linux ports) has its own folder.
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/linux/CMakeLists.txt)
+  add_subdirectory(linux)
+endif()
