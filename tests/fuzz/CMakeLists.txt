@@ -3,3 +3,5 @@
 foreach(target keyframe path messages isotp)
   muitare_test(test_fuzz_${target} SOURCES fuzz_${target}.cpp batch_test.cpp LIBS muitare_protocol)
 endforeach()
+# The VLP-16 packet decoder and scan assembly (shared/sensor).
+muitare_test(test_fuzz_vlp16 SOURCES fuzz_vlp16.cpp batch_test.cpp LIBS muitare_sensor)
