@@ -5,6 +5,7 @@ find_package(nlohmann_json 3 REQUIRED)
 add_library(muitare_sim_hil STATIC
   drive_node.cpp
   drive_bus.cpp
+  simulated_hardware.cpp
   realtime_pacer.cpp
   ground_truth_log.cpp
   hil_run.cpp

@@ -103,13 +103,16 @@ void DriveNode::step(TimeUs now_us, const OdometrySample& odometry) {
   // commands (the agent may back away); the fault clears once it moves or is told to stop.
   const bool pushing = std::fabs(target().forward_mps) >= config_.stall_command_mps;
   if (pushing && odometry.true_speed_mps < config_.stall_speed_mps) {
-    if (slow_since_us_ == 0) slow_since_us_ = now_us == 0 ? 1 : now_us;
+    if (!slow_) {
+      slow_ = true;
+      slow_since_us_ = now_us;
+    }
     if (now_us - slow_since_us_ >= config_.stall_after_us && (faults_ & protocol::kFaultMotorStall) == 0) {
       faults_ |= protocol::kFaultMotorStall;
       ++counters_.stalls;
     }
   } else {
-    slow_since_us_ = 0;
+    slow_ = false;
     faults_ &= static_cast<uint16_t>(~protocol::kFaultMotorStall);
   }
 

@@ -96,7 +96,8 @@ class DriveNode {
   uint16_t last_seq_ = 0;
   TimeUs command_deadline_us_ = 0;  // when the current command times out
   bool estop_ = false;
-  TimeUs slow_since_us_ = 0;        // start of the current "commanded but not moving" stretch (0: none)
+  bool slow_ = false;               // in a "commanded but not moving" stretch ...
+  TimeUs slow_since_us_ = 0;        // ... since then
   // Last published status (a change sends at once) and schedule.
   protocol::DriveState sent_state_ = protocol::DriveState::kDisabled;
   uint16_t sent_faults_ = 0;

@@ -12,6 +12,7 @@
 #include "shared/bus/open_port.hpp"
 #include "sim/hil/ground_truth_log.hpp"
 #include "sim/hil/realtime_pacer.hpp"
+#include "sim/hil/simulated_hardware.hpp"
 #include "sim/picture/top_view.hpp"
 #include "sim/simulation.hpp"
 
@@ -49,7 +50,6 @@ struct HilRun::Impl {
   std::unique_ptr<bus::PollablePort> port;
   std::unique_ptr<DriveBus> drives;
   std::unique_ptr<GroundTruthLog> truth;
-  std::vector<Eigen::Vector3d> last_position_W;
 
   void read_bus_until(TimeUs due_mono_us, TimeUs sim_now_us) {
     for (;;) {
@@ -123,7 +123,6 @@ HilRun::HilRun(const HilConfig& config, std::unique_ptr<LidarOutput> lidar) : im
                                              m.sim->robot_count());
   for (int i = 0; i < m.sim->robot_count(); ++i) {
     m.truth->set_start(i, pose_sample(m.sim->T_W_Ai(i), 0));
-    m.last_position_W.push_back(m.sim->T_W_base(i).translation());
   }
 }
 
@@ -137,32 +136,14 @@ HilSummary HilRun::run(const volatile std::sig_atomic_t* stop) {
   const TimeUs duration_us = static_cast<TimeUs>(std::llround(m.config.duration_s * 1e6));
   const TimeUs start_mono = bus::monotonic_now_us();
   RealtimePacer pacer(step_us, start_mono);
+  SimulatedHardware hardware(sim, *m.drives, *m.lidar);
   HilSummary s;
   TimeUs next_trajectory_us = 0, next_timeline_us = 0;
 
   while (*stop == 0 && (duration_us == 0 || sim.sim_time_us() < duration_us)) {
-    const TimeUs now_sim = sim.sim_time_us();
-    m.drives->poll(now_sim, m.config.max_frames_per_read);
-    for (int i = 0; i < robots; ++i) {
-      const Eigen::Isometry3d odom = sim.odometry_T_Ai_base(i);
-      const Eigen::Vector3d p_W = sim.T_W_base(i).translation();
-      OdometrySample o;
-      o.x = odom.translation().x();
-      o.y = odom.translation().y();
-      o.yaw = yaw_of(odom);
-      o.true_speed_mps = now_sim == 0 ? 0.0 : (p_W - m.last_position_W[i]).norm() / (static_cast<double>(step_us) * 1e-6);
-      m.last_position_W[i] = p_W;
-      DriveNode& drive = m.drives->drive(i);
-      drive.step(now_sim, o);
-      const WheelTarget t = drive.target();
-      sim.set_velocity_command(i, t.forward_mps, t.yaw_rate_rps);
-    }
-    sim.step();
-
+    m.drives->poll(sim.sim_time_us(), m.config.max_frames_per_read);
     const double t_unix = unix_now_s();
-    const uint64_t t_unix_us = static_cast<uint64_t>(t_unix * 1e6);
-    for (int i = 0; i < robots; ++i)
-      for (const LidarChunk& c : sim.take_lidar(i)) m.lidar->emit(i, c, t_unix_us);
+    hardware.step(static_cast<uint64_t>(t_unix * 1e6));
     const TimeUs sim_now = sim.sim_time_us();
     if (sim_now >= next_trajectory_us) {
       m.sample_truth(t_unix);
