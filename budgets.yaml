@@ -38,32 +38,38 @@ sim:
   seed: 1
   time_cap_s: 60
 
-# CPU classes for --target CLASS: host timings are multiplied by `factor` (slower than this machine, an
-# AMD EPYC Zen 5 core at 2.1 GHz). The factors are rough single-core ratios from published benchmark
-# scores (Geekbench 6 single-core, CoreMark/MHz x clock), rounded up; they are not measured here. To
-# know, run the same bench programs on the device (docs/budget.md, "On real hardware").
+# CPU classes for --target CLASS: host timings of the tasks in `groups` (default: firmware and server)
+# are multiplied by `factor`, how much slower a single core of that class is than one of this machine
+# (an AMD EPYC Zen 5 core at 2.1 GHz, shared with other builds). The factors are rough single-core
+# ratios from published benchmark scores (Geekbench 6 single-core, CoreMark/MHz x clock), rounded up
+# to stay conservative; they are not measured here. To know, run the same bench programs on the device
+# (docs/budget.md, "On real hardware"). Classes that only make sense as an agent's computer scale only
+# the firmware rows: nobody runs the server there.
 target_classes:
   host:
     factor: 1.0
-    comment: this machine, figures as measured (shared with other builds, so upper bounds)
+    comment: this machine, figures as measured (a shared machine, so upper bounds)
   x86-laptop:
     factor: 1.5
-    comment: a mobile x86 core (Intel Core i5/i7 U-series, Ryzen 5/7 U); close to this server core, a little slower when throttled
+    comment: a mobile x86 core (Core i5/i7 U-series, Ryzen 5/7 U); close to this core, slower when throttled
   jetson-orin:
     factor: 3.5
-    comment: Jetson Orin Nano / NX, Cortex-A78AE at 1.5-2.0 GHz; about a third of a desktop core single-threaded
+    comment: Jetson Orin Nano / NX, Cortex-A78AE at 1.5-2.0 GHz, about a third of a desktop core per thread
   cortex-a76:
     factor: 3.0
     comment: Raspberry Pi 5 class, Cortex-A76 at 2.4 GHz
   cortex-a72:
     factor: 7.0
-    comment: Raspberry Pi 4 class, Cortex-A72 at 1.5-1.8 GHz, small caches, LPDDR4
+    groups: [firmware]
+    comment: Raspberry Pi 4 class, Cortex-A72 at 1.5-1.8 GHz, small caches, LPDDR4; an agent computer
   jetson-nano:
     factor: 8.0
-    comment: Jetson Nano (2019), Cortex-A57 at 1.43 GHz
+    groups: [firmware]
+    comment: Jetson Nano (2019), Cortex-A57 at 1.43 GHz; an agent computer
   cortex-a53:
     factor: 12.0
-    comment: Raspberry Pi 3 / Zero 2 class SBC, in-order Cortex-A53 at 1.2-1.4 GHz; the slowest Linux agent computer considered
+    groups: [firmware]
+    comment: Raspberry Pi 3 / Zero 2 class, in-order Cortex-A53 at 1.2-1.4 GHz; the slowest agent computer considered
 
 tasks:
   # ---------------------------------------------------------------- firmware, host (muitare-agent on Linux)

@@ -26,8 +26,8 @@ class Row:
         return 100.0 * (self.task.budget - self.measured) / self.task.budget
 
 
-def measure(task, sources, factor):
-    """The row of one task: its figure from its source, scaled by `factor` if it is a host timing."""
+def measure(task, sources, target):
+    """The row of one task: its figure from its source, scaled by the target class where it applies."""
     m = task.measure
     try:
         if m["from"] == "bench":
@@ -45,7 +45,8 @@ def measure(task, sources, factor):
             note = "CAN timing model"
     except Unavailable as e:
         return Row(task, note=str(e))
-    if task.kind == "host_timing":
+    factor = target.factor_for(task)
+    if factor != 1.0:
         return Row(task, measured=value * factor, host=value, note=note)
     return Row(task, measured=value, note=note)
 
@@ -69,7 +70,7 @@ def kind_label(task):
     return {"instructions": "instr (qemu)", "size": "size (mcu)", "model": "model", "sim": "sim"}[task.kind]
 
 
-def format_table(rows, factor):
+def format_table(rows):
     head = ("task", "kind", "budget", "measured", "margin", "status")
     body = []
     for r in rows:
@@ -79,7 +80,7 @@ def format_table(rows, factor):
             measured, margin = "n/a", ""
         else:
             measured = f"{_num(r.measured)} {t.unit}"
-            if r.host is not None and factor != 1.0:
+            if r.host is not None:
                 measured += f" (host {_num(r.host)})"
             margin = f"{r.margin_percent:+.0f}%"
         body.append((t.name, kind_label(t), budget, measured, margin, r.status))

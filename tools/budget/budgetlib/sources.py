@@ -7,7 +7,7 @@ import json
 import os
 import re
 import subprocess
-import tempfile
+import shutil
 
 from . import stats
 
@@ -139,14 +139,16 @@ class Sources:
     def _run_sim(self):
         s = self.spec.sim
         path = self._program("muitare-sim")
-        out = tempfile.mkdtemp(prefix="budget-sim-", dir=self.build)
+        out = os.path.join(self.build, "budget")  # the report stays there for a look: BUILD/budget/sim
+        shutil.rmtree(os.path.join(out, "sim"), ignore_errors=True)
+        os.makedirs(out, exist_ok=True)
         argv = [path, "run", s["world"], "--agents", str(s["agents"]), "--strategy", s["strategy"],
                 "--seed", str(s["seed"]), "--time-cap", str(s["time_cap_s"]), "--out", out,
-                "--name", "run", "--progress", "off"]
+                "--name", "sim", "--progress", "off"]
         self.log(f"budget: muitare-sim run {s['world']} --agents {s['agents']} --strategy {s['strategy']} "
-                 f"--time-cap {s['time_cap_s']} (report in {out}/run)")
+                 f"--time-cap {s['time_cap_s']} (report in {out}/sim)")
         p = self._run(argv, timeout=900)
-        summary = os.path.join(out, "run", "summary.json")
+        summary = os.path.join(out, "sim", "summary.json")
         if p.returncode != 0 or not os.path.isfile(summary):
             raise Unavailable(f"muitare-sim run exited with {p.returncode}: {_tail(p.stderr, 3)}")
         try:

@@ -60,11 +60,24 @@ class Task:
         return self.kind in DETERMINISTIC_KINDS
 
 
+class TargetClass:
+    """A CPU class: host timings of the tasks in `groups` are multiplied by `factor` on it."""
+
+    def __init__(self, name, factor, comment, groups):
+        self.name = name
+        self.factor = factor
+        self.comment = comment
+        self.groups = groups
+
+    def factor_for(self, task):
+        return self.factor if task.kind == "host_timing" and task.group in self.groups else 1.0
+
+
 class Spec:
     def __init__(self, repeats, sim, classes, tasks):
         self.repeats = repeats
         self.sim = sim
-        self.classes = classes  # name -> (factor, comment)
+        self.classes = classes  # name -> TargetClass
         self.tasks = tasks
 
 
@@ -171,9 +184,13 @@ def parse(text, origin="budgets.yaml"):
     for name, c in raw_classes.items():
         if not isinstance(c, dict) or not _number(c.get("factor")) or c["factor"] <= 0:
             raise SpecError(f"{origin}: target class {name!r} needs a positive factor")
-        if not isinstance(c.get("comment"), str) or set(c) - {"factor", "comment"}:
-            raise SpecError(f"{origin}: target class {name!r} needs factor and comment (the reasoning), nothing else")
-        classes[str(name)] = (float(c["factor"]), c["comment"])
+        if not isinstance(c.get("comment"), str) or set(c) - {"factor", "comment", "groups"}:
+            raise SpecError(f"{origin}: target class {name!r} needs factor and comment (the reasoning), "
+                            f"optionally groups, nothing else")
+        groups = c.get("groups", ["firmware", "server"])
+        if not isinstance(groups, list) or not groups or any(g not in GROUPS for g in groups):
+            raise SpecError(f"{origin}: target class {name!r}: groups must be a list of {', '.join(GROUPS)}")
+        classes[str(name)] = TargetClass(str(name), float(c["factor"]), c["comment"], tuple(groups))
 
     raw_tasks = doc.get("tasks")
     if not isinstance(raw_tasks, list) or not raw_tasks:
