@@ -1,0 +1,13 @@
+# tests/hil: the hardware-in-loop processes under bad input (restarts, floods, garbage) and the whole
+# `make hil` run (tools/hil/run) made short enough for CI.
+find_package(nlohmann_json 3 REQUIRED)
+muitare_test(test_hil_robustness
+  SOURCES bus_reconnect_test.cpp robustness_test.cpp
+  LIBS muitare_bus muitare_protocol nlohmann_json::nlohmann_json)
+add_dependencies(test_hil_robustness muitare-canbus muitare-server muitare-agent)
+
+# The whole run, short: userspace bus (vcan0 is not guaranteed), about 40 s of exploration.
+add_test(NAME hil_run
+  COMMAND ${CMAKE_SOURCE_DIR}/tools/hil/run ${CMAKE_BINARY_DIR} --bus userspace --seconds 40
+          --out ${CMAKE_BINARY_DIR}/hil-runs --name ctest)
+set_tests_properties(hil_run PROPERTIES LABELS "hil" TIMEOUT 170)
