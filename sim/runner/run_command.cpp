@@ -1,6 +1,10 @@
 // muitare-sim run SCENARIO [flags]: one simulation run end to end, report in OUT/<name>/.
+// Fault flags --reboot ROBOT@SECONDS and --bus-off START_S:DURATION_S may be given several times.
+// --candump FILE keeps the CAN traffic as a candump log (--candump report: <report folder>/can.log).
+#include <cmath>
 #include <cstdio>
 #include <string>
+#include <vector>
 
 #include "sim/cli/commands.hpp"
 #include "sim/cli/flags.hpp"
@@ -28,12 +32,50 @@ RebootFault parse_reboot(const std::string& text) {
   return f;
 }
 
+BusOffFault parse_bus_off(const std::string& text) {
+  const std::string usage = "flag --bus-off: '" + text + "' is not START_S:DURATION_S (e.g. 60:2.5)";
+  const auto colon = text.find(':');
+  if (colon == std::string::npos || colon == 0 || colon + 1 == text.size()) throw UsageError(usage);
+  BusOffFault f;
+  try {
+    size_t used = 0;
+    f.start_s = std::stod(text.substr(0, colon), &used);
+    if (used != colon) throw std::invalid_argument("start");
+    f.duration_s = std::stod(text.substr(colon + 1), &used);
+    if (used != text.size() - colon - 1) throw std::invalid_argument("duration");
+  } catch (const std::exception&) {
+    throw UsageError(usage);
+  }
+  if (!std::isfinite(f.start_s) || !std::isfinite(f.duration_s) || f.start_s < 0 || !(f.duration_s > 0) ||
+      f.start_s + f.duration_s > 36000)
+    throw UsageError("flag --bus-off: start >= 0, duration > 0, ending within 36000 s");
+  return f;
+}
+
+// Flags that may repeat are taken out of argv here (Flags keeps one value per name).
+std::vector<std::string> take_repeated(int& argc, char** argv, const std::string& flag) {
+  std::vector<std::string> values;
+  int kept = 1;
+  for (int i = 1; i < argc; ++i) {
+    if (argv[i] == flag) {
+      if (i + 1 >= argc) throw UsageError("flag " + flag + " needs a value");
+      values.emplace_back(argv[++i]);
+    } else {
+      argv[kept++] = argv[i];
+    }
+  }
+  argc = kept;
+  return values;
+}
+
 }  // namespace
 
 int run_command(int argc, char** argv) {
+  const std::vector<std::string> reboots = take_repeated(argc, argv, "--reboot");
+  const std::vector<std::string> bus_offs = take_repeated(argc, argv, "--bus-off");
   const Flags flags(argc, argv,
                     {"strategy", "agents", "seed", "out", "name", "scale", "merge", "can", "time-cap", "bandwidth",
-                     "loss", "duplicate", "reorder", "reboot", "placement", "lidar-columns", "progress"});
+                     "loss", "duplicate", "reorder", "placement", "lidar-columns", "progress", "candump"});
   if (flags.positionals().size() != 1)
     throw UsageError("expects one SCENARIO (rooms, loop, campus-patch, campus, garage, mesh:<file>)");
   RunOptions o;
@@ -62,7 +104,14 @@ int run_command(int argc, char** argv) {
   o.faults.loss_probability = flags.number("loss", 0, 0, 0.9);
   o.faults.duplicate_probability = flags.number("duplicate", 0, 0, 0.9);
   o.faults.reorder_probability = flags.number("reorder", 0, 0, 0.9);
-  if (flags.has("reboot")) o.reboots.push_back(parse_reboot(flags.text("reboot", "")));
+  for (const auto& r : reboots) o.reboots.push_back(parse_reboot(r));
+  for (const auto& b : bus_offs) o.bus_offs.push_back(parse_bus_off(b));
+  if (flags.has("candump")) {
+    const std::string where = flags.text("candump", "");
+    if (where.empty()) throw UsageError("flag --candump: a file, or 'report' for <report folder>/can.log");
+    o.write_candump = true;
+    if (where != "report") o.candump_path = where;
+  }
   for (const auto& r : o.reboots)
     if (r.robot >= o.scenario.robots) throw UsageError("flag --reboot: no robot " + std::to_string(r.robot + 1));
   const std::string progress = flags.text("progress", "auto");

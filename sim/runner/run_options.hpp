@@ -17,6 +17,12 @@ struct RebootFault {
   double time_s = 0;   // simulated time of the reboot (new session, new odometry origin)
 };
 
+// A bus-off period of the in-process bus: queued frames are dropped when it begins, sends fail during it.
+struct BusOffFault {
+  double start_s = 0;     // simulated time it begins
+  double duration_s = 0;  // how long the bus stays off
+};
+
 struct RunOptions {
   ScenarioConfig scenario;
   server::Strategy strategy = server::Strategy::kMuiTare;
@@ -32,8 +38,10 @@ struct RunOptions {
   uint32_t bandwidth_bytes_per_s = 40000;  // firmware keyframe budget per agent (token bucket)
   bus::FaultConfig faults;
   std::vector<RebootFault> reboots;
+  std::vector<BusOffFault> bus_offs;
   bool progress = true;             // progress bar on stderr when it is a terminal
-  bool write_candump = false;       // keep the CAN traffic as a candump log (large)
+  bool write_candump = false;       // keep the CAN traffic as a candump log in the report folder (can.log; large)
+  std::string candump_path;         // ... or in this file (non-empty: implies write_candump)
   bool write_map = true;            // map.ply / map.pcd
 };
 

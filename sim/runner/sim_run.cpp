@@ -5,6 +5,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
 #include <map>
 #include <stdexcept>
 
@@ -12,6 +13,7 @@
 #include "server/app/server.hpp"
 #include "server/report/cloud_io.hpp"
 #include "shared/bus/mem/mem_bus.hpp"
+#include "shared/bus/text/frame_text.hpp"
 #include "sim/picture/top_view.hpp"
 #include "sim/simulation.hpp"
 
@@ -53,6 +55,56 @@ std::string default_name(const RunOptions& o) {
          std::to_string(o.scenario.robots) + "-s" + std::to_string(o.scenario.seed);
 }
 
+// The run's CAN traffic as a candump log (can-utils' `candump -l` format, read by canplayer and
+// log2asc), stamped with simulated time. A listening port on the bus sees every frame a receiver sees
+// (lost frames are not on the log, duplicates are twice), as candump on a real bus would.
+// Simulated time 0 is written as 1000000000.000000 (2001-09-09 01:46:40 UTC), a fixed epoch so the log
+// of a seed is always the same: log2asc takes a zero seconds field for "no start time yet" and repeats
+// its header on every line.
+class CandumpLog {
+ public:
+  CandumpLog(bus::MemBus& bus, const std::string& path) : path_(path), file_(std::fopen(path.c_str(), "w")) {
+    if (file_ == nullptr) throw std::invalid_argument("cannot write the candump log '" + path + "'");
+    port_ = bus.attach();
+  }
+  ~CandumpLog() {
+    if (file_ != nullptr) std::fclose(file_);
+  }
+  CandumpLog(const CandumpLog&) = delete;
+  CandumpLog& operator=(const CandumpLog&) = delete;
+
+  // Writes every frame received so far; call after each bus advance (the port's queue is bounded).
+  void drain() {
+    can::Frame f{};
+    TimeUs stamp = 0;
+    char line[bus::kFrameTextMax + 64];
+    while (port_->receive(f, &stamp) == can::ReceiveResult::kFrame) {
+      bus::format_log_line(kEpochUs + stamp, kIface, f, line, sizeof(line));
+      std::fputs(line, file_);
+      std::fputc('\n', file_);
+      ++frames_;
+    }
+  }
+  // Closes the file; returns a problem when something could not be written.
+  std::string close() {
+    if (file_ == nullptr) return {};
+    const bool bad = std::ferror(file_) != 0;
+    const bool close_failed = std::fclose(file_) != 0;
+    file_ = nullptr;
+    return bad || close_failed ? "candump log '" + path_ + "': write failed" : std::string();
+  }
+  uint64_t frames() const { return frames_; }
+  const std::string& path() const { return path_; }
+  static constexpr const char* kIface = "simcan0";
+  static constexpr TimeUs kEpochUs = 1000000000ull * 1000000ull;
+
+ private:
+  std::string path_;
+  std::FILE* file_;
+  std::unique_ptr<bus::MemPort> port_;
+  uint64_t frames_ = 0;
+};
+
 }  // namespace
 
 struct SimRun::Impl {
@@ -71,6 +123,7 @@ struct SimRun::Impl {
   std::unique_ptr<bus::MemBus> bus;
   std::unique_ptr<bus::MemPort> server_port;
   std::unique_ptr<server::Server> server;
+  std::unique_ptr<CandumpLog> candump;  // attached after every node, so node ids do not move
   std::vector<Robot> robots;
   std::map<std::pair<int, uint32_t>, Eigen::Isometry3d> T_W_segment;  // (node, session) -> true T_W_A
   SteadyTicks ticks;
@@ -99,6 +152,11 @@ struct SimRun::Impl {
     bc.rates.data_bps = static_cast<uint32_t>(options.classic_can ? options.nominal_bitrate : options.data_bitrate);
     bc.faults = options.faults;
     bus = std::make_unique<bus::MemBus>(bc);
+    for (const auto& b : options.bus_offs) {
+      if (!(b.start_s >= 0) || !(b.duration_s > 0) || !std::isfinite(b.start_s + b.duration_s))
+        throw std::invalid_argument("bus-off period needs start >= 0 and duration > 0 seconds");
+      bus->schedule_bus_off(static_cast<TimeUs>(b.start_s * 1e6), static_cast<TimeUs>((b.start_s + b.duration_s) * 1e6));
+    }
 
     server::ServerConfig sc;
     sc.strategy = options.strategy;
@@ -130,6 +188,17 @@ struct SimRun::Impl {
       for (const auto& f : options.reboots)
         if (f.robot == static_cast<int>(i)) r.reboot_times.push_back(f.time_s);
       register_segment(i);
+    }
+    if (!options.candump_path.empty() || options.write_candump) {
+      std::string path = options.candump_path;
+      if (path.empty()) {
+        const std::string dir = options.out_dir + "/" + options.name;
+        std::error_code ec;
+        std::filesystem::create_directories(dir, ec);
+        if (ec) throw std::invalid_argument("cannot create the report folder '" + dir + "': " + ec.message());
+        path = dir + "/can.log";
+      }
+      candump = std::make_unique<CandumpLog>(*bus, path);
     }
   }
 
@@ -179,6 +248,7 @@ struct SimRun::Impl {
       r.agent->on_odometry(odometry_now(i, sim->odometry(static_cast<int>(i))), now);
     }
     bus->advance_to(now);
+    if (candump) candump->drain();
     for (auto& r : robots) r.agent->step(now);
     server->step(now);
 
@@ -215,6 +285,42 @@ struct SimRun::Impl {
     else if (t >= options.time_cap_s) end_reason = "time cap";
     else if (t - last_progress_s > options.no_progress_limit_s) end_reason = "no progress";
     return !end_reason.empty();
+  }
+
+  // What the system did about the faults: the firmware's refused sends and safety stops, the server's
+  // partial keyframes and link failures, the sessions it saw and how many of them were merged.
+  nlohmann::json fault_response_json() const {
+    uint64_t tx_failures = 0, watchdog_stops = 0, rejected_malformed = 0, rejected_stale = 0;
+    for (const auto& r : robots) {
+      const auto& c = r.agent->counters();
+      tx_failures += c.link.tx_failures;
+      watchdog_stops += c.follower.watchdog_stops;
+      rejected_malformed += c.follower.paths_rejected_malformed;
+      rejected_stale += c.follower.paths_rejected_stale;
+    }
+    int sessions_after_reboot = 0, merged_after_reboot = 0;
+    for (const auto& [segment, T] : T_W_segment) {
+      (void)T;
+      if (segment.second <= 1) continue;
+      ++sessions_after_reboot;
+      for (const auto& m : server->merges())
+        if ((m.a.agent == segment.first && m.a.session == segment.second) ||
+            (m.b.agent == segment.first && m.b.session == segment.second)) {
+          ++merged_after_reboot;
+          break;
+        }
+    }
+    const auto& asm_c = server->link().assembler_counters();
+    return {{"firmware_tx_failures", tx_failures},
+            {"firmware_watchdog_stops", watchdog_stops},
+            {"firmware_paths_rejected_malformed", rejected_malformed},
+            {"firmware_paths_rejected_stale", rejected_stale},
+            {"server_keyframes_partial", asm_c.keyframes_partial},
+            {"server_chunks_missing", asm_c.chunks_missing},
+            {"server_duplicate_chunks", asm_c.duplicate_chunks},
+            {"server_isotp_failures", server->link().counters().isotp_failures},
+            {"sessions_after_reboot", sessions_after_reboot},
+            {"sessions_after_reboot_merged", merged_after_reboot}};
   }
 
   nlohmann::json firmware_json(const Robot& r) const {
@@ -327,7 +433,15 @@ struct SimRun::Impl {
                    {"duplicated", faults.duplicated},
                    {"reordered", faults.reordered},
                    {"bus_off_periods", faults.bus_off_periods},
+                   {"bus_off_scheduled", options.bus_offs.size()},
+                   {"bus_off_dropped", faults.bus_off_dropped},
+                   {"bus_off_refused", faults.bus_off_refused},
                    {"reboots", options.reboots.size()}}}};
+    rep.extra["fault_response"] = fault_response_json();
+    if (candump) {
+      rep.extra["candump"] = {{"path", candump->path()}, {"frames", candump->frames()}};
+      if (auto e = candump->close(); !e.empty()) out.problems.push_back(e);
+    }
     nlohmann::json isotp_results = nlohmann::json::object();
     const auto& iso = server->link().isotp_counters();
     for (size_t k = 1; k < protocol::isotp::kNResultCount; ++k)

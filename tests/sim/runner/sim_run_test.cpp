@@ -127,3 +127,68 @@ TEST(SimRun, SurvivesFrameLossAndAReboot) {
 
 }  // namespace
 }  // namespace muitare::sim
+
+#include "shared/bus/text/frame_text.hpp"
+
+namespace muitare::sim {
+namespace {
+
+// A scheduled bus-off period: counted in the report, nothing is on the bus while it lasts, and the
+// CAN traffic is kept as a candump log that parses line by line (and that can-utils' log2asc reads).
+TEST(SimRun, BusOffIsCountedAndTheCandumpLogIsSilentDuringIt) {
+  RunOptions o = small_run("busoff", server::Strategy::kMuiTare, 2, 12);
+  o.bus_offs.push_back({5.0, 2.0});
+  o.write_candump = true;
+  const RunOutcome out = run_simulation(o);
+  for (const auto& p : out.problems) ADD_FAILURE() << p;
+  const auto& f = out.report.extra["faults_injected"];
+  EXPECT_EQ(f["bus_off_scheduled"], 1);
+  EXPECT_EQ(f["bus_off_periods"], 1);
+  EXPECT_GT(f["bus_off_refused"].get<uint64_t>(), 0u) << "sends during bus-off fail";
+  EXPECT_GT(out.report.extra["fault_response"]["firmware_tx_failures"].get<uint64_t>(), 0u);
+  const std::string log = out.dir + "/can.log";
+  std::ifstream in(log);
+  ASSERT_TRUE(in) << log;
+  std::string line;
+  uint64_t lines = 0, before = 0, during = 0, after = 0;
+  TimeUs last = 0;
+  while (std::getline(in, line)) {
+    TimeUs t = 0;
+    char iface[16];
+    can::Frame frame{};
+    bus::ErrorText err;
+    ASSERT_EQ(bus::parse_log_line(line, t, iface, sizeof(iface), frame, &err), Status::kOk) << line << ": " << err.c_str();
+    EXPECT_STREQ(iface, "simcan0");
+    EXPECT_GE(t, last) << "time runs forward";
+    last = t;
+    const double s = static_cast<double>(t) * 1e-6 - 1e9;  // simulated time 0 is written as 1e9 s
+    (s < 5.0 ? before : s < 7.0 ? during : after)++;
+    ++lines;
+  }
+  EXPECT_EQ(lines, out.report.extra["candump"]["frames"].get<uint64_t>());
+  EXPECT_GT(before, 100u);
+  EXPECT_EQ(during, 0u) << "no frame is on the bus while it is off";
+  EXPECT_GT(after, 100u) << "traffic resumes";
+  if (::access("/usr/bin/log2asc", X_OK) == 0) {
+    const std::string cmd = "/usr/bin/log2asc -I '" + log + "' simcan0 > '" + log + ".asc'";
+    EXPECT_EQ(std::system(cmd.c_str()), 0);
+    std::ifstream asc(log + ".asc");
+    std::string first;
+    std::getline(asc, first);
+    EXPECT_EQ(first.rfind("date ", 0), 0u) << first;
+  }
+}
+
+TEST(SimRun, BadFaultsAndAnUnwritableCandumpAreRefused) {
+  RunOptions o = small_run("badfaults", server::Strategy::kMuiTare, 2, 5);
+  o.bus_offs.push_back({5.0, 0.0});
+  EXPECT_THROW({ SimRun run(o); }, std::invalid_argument);
+  o.bus_offs = {{-1.0, 2.0}};
+  EXPECT_THROW({ SimRun run(o); }, std::invalid_argument);
+  o.bus_offs.clear();
+  o.candump_path = "/proc/no-such-dir/can.log";
+  EXPECT_THROW({ SimRun run(o); }, std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace muitare::sim
