@@ -11,3 +11,7 @@ target_link_libraries(muitare_canbridge PUBLIC muitare_bus)
 
 add_executable(muitare-canbridge main.cpp)
 target_link_libraries(muitare-canbridge PRIVATE muitare_canbridge)
+
+# bench-canbridge: frames/s and added latency over loopback (BENCH lines; see bench_canbridge.cpp).
+add_executable(bench-canbridge bench_canbridge.cpp)
+target_link_libraries(bench-canbridge PRIVATE muitare_canbridge Threads::Threads)

@@ -23,7 +23,8 @@ struct BridgeConfig {
   sockaddr_in listen{};
   AllowList allow;                  // empty = the peer's host only (UDP, TCP client), anyone (TCP server)
   size_t queue_frames = 4096;       // per direction (bus -> network, network -> bus)
-  uint32_t batch_timeout_us = 1000; // UDP: a partial datagram leaves this long after its first frame
+  uint32_t batch_timeout_us = 0;    // UDP: a partial datagram leaves this long after its first frame
+                                    // (0: at the end of the poll round that read it)
   size_t max_datagram = kDefaultMaxDatagram;  // UDP payload bytes per datagram sent
   uint32_t reconnect_ms = 500;      // TCP client: pause between connection attempts
   uint32_t stats_period_ms = 0;     // 0 = statistics only on SIGUSR1 and at exit

@@ -22,12 +22,12 @@ void format_stats(const BridgeStats& s, char* buffer, size_t size) {
   auto u = [](uint64_t v) { return static_cast<unsigned long long>(v); };
   std::snprintf(buffer, size,
                 "stats bus_rx=%llu bus_tx=%llu bus_tx_errors=%llu net_tx=%llu net_tx_datagrams=%llu "
-                "net_tx_errors=%llu net_tx_lost=%llu net_rx=%llu net_rx_datagrams=%llu malformed=%llu%s "
+                "net_tx_errors=%llu net_tx_lost=%llu net_rx=%llu net_rx_datagrams=%llu net_rx_overflows=%llu malformed=%llu%s "
                 "not_allowed=%llu dropped_to_net=%llu dropped_to_bus=%llu dropped_no_peer=%llu seq_gaps=%llu "
                 "seq_out_of_order=%llu connects=%llu disconnects=%llu connect_failures=%llu",
                 u(s.bus_rx_frames), u(s.bus_tx_frames), u(s.bus_tx_errors), u(s.net_tx_frames),
                 u(s.net_tx_datagrams), u(s.net_tx_errors), u(s.net_tx_lost), u(s.net_rx_frames),
-                u(s.net_rx_datagrams), u(s.malformed), reasons, u(s.not_allowed), u(s.dropped_to_net),
+                u(s.net_rx_datagrams), u(s.net_rx_overflows), u(s.malformed), reasons, u(s.not_allowed), u(s.dropped_to_net),
                 u(s.dropped_to_bus), u(s.dropped_no_peer), u(s.seq_gaps), u(s.seq_out_of_order), u(s.connects),
                 u(s.disconnects), u(s.connect_failures));
 }

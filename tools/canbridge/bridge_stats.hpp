@@ -18,6 +18,7 @@ struct BridgeStats {
   uint64_t net_tx_lost = 0;
   uint64_t net_rx_frames = 0;       // frames decoded from the peer
   uint64_t net_rx_datagrams = 0;    // well-formed datagrams received
+  uint64_t net_rx_overflows = 0;    // UDP datagrams the kernel dropped for lack of receive room
   uint64_t malformed = 0;           // datagrams (UDP) or streams (TCP) refused; by reason below
   uint64_t malformed_by_reason[kDecodeErrorCount] = {};
   uint64_t not_allowed = 0;         // datagrams or connections from hosts outside the allow-list

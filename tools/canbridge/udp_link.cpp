@@ -23,19 +23,35 @@ class UdpLink final : public NetLink {
   ~UdpLink() override { ::close(fd_); }
 
   size_t poll_fds(pollfd* out) const override {
-    out[0] = pollfd{fd_, POLLIN, 0};
+    out[0] = pollfd{fd_, static_cast<short>(POLLIN | (blocked_ ? POLLOUT : 0)), 0};
     return 1;
   }
 
   void on_ready(const pollfd* fds, size_t n, TimeUs now_us, FrameQueue& to_bus) override {
-    if (n < 1 || (fds[0].revents & (POLLIN | POLLERR)) == 0) return;
+    if (n < 1) return;
+    if ((fds[0].revents & POLLOUT) != 0) blocked_ = false;
+    if ((fds[0].revents & (POLLIN | POLLERR)) == 0) return;
     // A bounded number per round so the bus side is served too under a flood.
     for (int i = 0; i < 256; ++i) {
       sockaddr_in from{};
-      socklen_t from_len = sizeof(from);
-      const ssize_t got = ::recvfrom(fd_, rx_.data(), rx_.size(), MSG_DONTWAIT, reinterpret_cast<sockaddr*>(&from),
-                                     &from_len);
+      iovec iov{rx_.data(), rx_.size()};
+      alignas(cmsghdr) char control[CMSG_SPACE(sizeof(uint32_t))];
+      msghdr msg{};
+      msg.msg_name = &from;
+      msg.msg_namelen = sizeof(from);
+      msg.msg_iov = &iov;
+      msg.msg_iovlen = 1;
+      msg.msg_control = control;
+      msg.msg_controllen = sizeof(control);
+      const ssize_t got = ::recvmsg(fd_, &msg, MSG_DONTWAIT);
       if (got < 0) return;  // EAGAIN, or an ICMP error reported on the socket: nothing to read
+      for (cmsghdr* c = CMSG_FIRSTHDR(&msg); c != nullptr; c = CMSG_NXTHDR(&msg, c)) {
+        if (c->cmsg_level == SOL_SOCKET && c->cmsg_type == SO_RXQ_OVFL) {
+          uint32_t dropped = 0;  // the kernel's running count of datagrams this socket had no room for
+          std::memcpy(&dropped, CMSG_DATA(c), sizeof(dropped));
+          stats_.net_rx_overflows = dropped;
+        }
+      }
       if (from.sin_family != AF_INET || !allow_.allows(from.sin_addr)) {
         ++stats_.not_allowed;
         continue;
@@ -59,7 +75,7 @@ class UdpLink final : public NetLink {
   }
 
   void flush(FrameQueue& to_net, TimeUs now_us, bool force) override {
-    while (!to_net.empty()) {
+    while (!to_net.empty() && !blocked_) {
       // Fill one datagram from the front of the queue; frames leave the queue only once sent.
       DatagramBuilder b(tx_.data(), tx_.size());
       b.reset(sequence_);
@@ -70,6 +86,12 @@ class UdpLink final : public NetLink {
       if (!full && !due) return;  // cannelloni's rule: a full datagram, or the timeout
       const ssize_t sent = ::sendto(fd_, b.data(), b.size(), MSG_DONTWAIT,
                                     reinterpret_cast<const sockaddr*>(&config_.peer), sizeof(config_.peer));
+      if (sent < 0 && (errno == EAGAIN || errno == EWOULDBLOCK || errno == ENOBUFS)) {
+        // The socket's send buffer is full (on loopback: the peer has not read yet). The frames
+        // stay queued until POLLOUT; the bounded queue counts what overflows meanwhile.
+        blocked_ = true;
+        return;
+      }
       if (sent == static_cast<ssize_t>(b.size())) {
         ++stats_.net_tx_datagrams;
         stats_.net_tx_frames += n;
@@ -87,7 +109,7 @@ class UdpLink final : public NetLink {
   void tick(TimeUs) override {}
 
   TimeUs next_deadline(const FrameQueue& to_net) const override {
-    return to_net.empty() ? kNever : to_net.front().enqueued_us + config_.batch_timeout_us;
+    return to_net.empty() || blocked_ ? kNever : to_net.front().enqueued_us + config_.batch_timeout_us;
   }
   bool ready() const override { return true; }
   sockaddr_in local_address() const override {
@@ -119,6 +141,7 @@ class UdpLink final : public NetLink {
   std::vector<uint8_t> rx_;
   std::vector<can::Frame> decoded_;
   uint8_t sequence_ = 0;
+  bool blocked_ = false;  // the last send found the socket full: wait for POLLOUT
   bool have_sequence_ = false;
   uint8_t last_sequence_ = 0;
 };
@@ -140,9 +163,11 @@ std::unique_ptr<NetLink> open_udp_link(const BridgeConfig& config, BridgeStats& 
     return nullptr;
   }
   // Room for bursts in both directions (the kernel caps this at net.core.[rw]mem_max).
-  const int buf = 1 << 20;
+  const int buf = 2 << 20;
   ::setsockopt(fd, SOL_SOCKET, SO_RCVBUF, &buf, sizeof(buf));
   ::setsockopt(fd, SOL_SOCKET, SO_SNDBUF, &buf, sizeof(buf));
+  const int one = 1;  // datagrams dropped for lack of receive room are reported (net_rx_overflows)
+  ::setsockopt(fd, SOL_SOCKET, SO_RXQ_OVFL, &one, sizeof(one));
   if (::bind(fd, reinterpret_cast<const sockaddr*>(&config.listen), sizeof(config.listen)) != 0) {
     char a[32];
     MUITARE_BUS_ERROR(error, "cannot bind UDP %s: %s", format_address(config.listen, a, sizeof(a)), std::strerror(errno));

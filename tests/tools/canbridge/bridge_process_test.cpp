@@ -64,6 +64,9 @@ std::unique_ptr<bus::PollablePort> open_filtered(const std::string& bus, uint32_
 }
 
 // Sends n numbered frames on bus `from` and receives them on bus `to`, at most `window` in flight.
+// A bus delivers a frame only to clients it has already accepted, so the sender first repeats a sync
+// frame until the receiver has seen one (the reader, the bridges and both buses are then all joined).
+constexpr uint32_t kSyncMarker = 0xFFFFFFFFu;
 void run_flow(const std::string& from, const std::string& to, uint32_t base, uint32_t n, uint32_t window, Flow& flow,
               int timeout_ms) {
   auto tx = open_bus(from);
@@ -71,6 +74,7 @@ void run_flow(const std::string& from, const std::string& to, uint32_t base, uin
   ASSERT_NE(tx, nullptr);
   ASSERT_NE(rx, nullptr);
   const auto end = std::chrono::steady_clock::now() + std::chrono::milliseconds(timeout_ms);
+  std::atomic<bool> synced{false};
   std::thread receiver([&] {
     uint32_t expect = 0;
     while (flow.received < n && std::chrono::steady_clock::now() < end) {
@@ -79,6 +83,10 @@ void run_flow(const std::string& from, const std::string& to, uint32_t base, uin
       while (rx->receive(f, nullptr) == can::ReceiveResult::kFrame) {
         uint32_t seq = 0;
         std::memcpy(&seq, f.data, sizeof(seq));
+        if (seq == kSyncMarker) {
+          synced = true;
+          continue;
+        }
         if (seq != expect) ++flow.out_of_order;
         const can::Frame want = numbered(base, seq);
         if (std::memcmp(&f, &want, sizeof(f)) != 0) ++flow.corrupt;
@@ -87,6 +95,10 @@ void run_flow(const std::string& from, const std::string& to, uint32_t base, uin
       }
     }
   });
+  while (!synced && std::chrono::steady_clock::now() < end) {
+    tx->send(numbered(base, kSyncMarker), bus::monotonic_now_us() + 100000);
+    std::this_thread::sleep_for(std::chrono::milliseconds(3));
+  }
   for (uint32_t i = 0; i < n && std::chrono::steady_clock::now() < end;) {
     if (i - flow.received.load() >= window) {
       std::this_thread::sleep_for(std::chrono::microseconds(200));
@@ -138,13 +150,14 @@ TEST_F(UdpBridges, CarryFramesBothWaysInOrderUnderLoad) {
   std::thread t2([&] { run_flow(b_, a_, 0x200, kFrames, 2000, ba, 60000); });
   t1.join();
   t2.join();
-  EXPECT_EQ(ab.received, kFrames);
-  EXPECT_EQ(ba.received, kFrames);
+  const std::string sa = bridge_stats(*bridge_a_);
+  const std::string sb = bridge_stats(*bridge_b_);
+  EXPECT_EQ(ab.received, kFrames) << sa << sb;
+  EXPECT_EQ(ba.received, kFrames) << sa << sb;
   EXPECT_EQ(ab.out_of_order + ba.out_of_order, 0u);
   EXPECT_EQ(ab.corrupt + ba.corrupt, 0u);
-  const std::string sa = bridge_stats(*bridge_a_);
-  EXPECT_EQ(stat_value(sa, "net_tx"), kFrames) << sa;
-  EXPECT_EQ(stat_value(sa, "bus_tx"), kFrames) << sa;
+  EXPECT_GE(stat_value(sa, "net_tx"), kFrames) << sa;  // and the sync frames
+  EXPECT_GE(stat_value(sa, "bus_tx"), kFrames) << sa;
   EXPECT_EQ(stat_value(sa, "malformed"), 0) << sa;
   EXPECT_EQ(stat_value(sa, "seq_gaps"), 0) << sa;
   // Batching: many frames per datagram under load.
@@ -244,8 +257,13 @@ TEST_F(UdpBridges, DatagramsFromHostsOutsideTheAllowListAreDropped) {
   ASSERT_EQ(bridge_a_->wait(5000), 0);
   bridge_a_ = start_a({"--allow", "127.0.0.3,localhost"});
   send_from("127.0.0.2", port_a_, one_frame_datagram(0x303));
-  send_from("127.0.0.3", port_a_, one_frame_datagram(0x304));
-  ASSERT_TRUE(rx->wait_readable(3000));
+  // UDP promises nothing: under heavy machine load one retry is allowed (seen once in ~40 runs).
+  bool got = false;
+  for (int attempt = 0; attempt < 2 && !got; ++attempt) {
+    send_from("127.0.0.3", port_a_, one_frame_datagram(0x304));
+    got = rx->wait_readable(3000);
+  }
+  ASSERT_TRUE(got) << bridge_stats(*bridge_a_);
   ASSERT_EQ(rx->receive(f, nullptr), can::ReceiveResult::kFrame);
   EXPECT_EQ(f.can_id, 0x304u);
   const std::string s2 = bridge_stats(*bridge_a_);
@@ -272,6 +290,8 @@ TEST_F(UdpBridges, BoundedQueueDropsAndCountsWhatDoesNotFit) {
   bridge_a_ = start_a({"--queue", "16", "--timeout-us", "1000000"});
   auto rx = open_filtered(b_, 0x100);
   auto tx = open_bus(a_);
+  ASSERT_TRUE(wait_bus_sockets(a_, 3));  // the listener, the new bridge and the sender, all accepted
+  ASSERT_TRUE(wait_bus_sockets(b_, 3));
   for (uint32_t i = 0; i < 40; ++i) {
     can::Frame f = numbered(0x100, 2 * i);  // classic: 16 of them fit one datagram easily
     ASSERT_EQ(tx->send(f, bus::monotonic_now_us() + 100000), can::SendResult::kSent);
