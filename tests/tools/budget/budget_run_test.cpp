@@ -274,11 +274,17 @@ TEST(BudgetRun, ExceededBudgetExitsOneAndSaysOver) {
 TEST(BudgetRun, OnlySelectsTasks) {
   TempDir dir;
   const std::string yaml = dir.write("b.yaml", budgets_with(model_task("bus.a", 99) + model_task("bus.b", 1.0)));
-  const RunResult r = run_budget({build_dir(), "--budgets", yaml, "--only", "bus.a"});
+  const std::string json = dir.path() + "/rows.json";
+  const RunResult r = run_budget({build_dir(), "--budgets", yaml, "--only", "bus.a", "--json", json});
   EXPECT_EQ(r.status, 0) << r.out << r.err;
   const auto rows = parse_table(r.out);
   EXPECT_EQ(rows.size(), 1u);
   EXPECT_EQ(rows.count("bus.a"), 1u);
+  // The same rows as JSON for scripts.
+  const std::string text = muitare::testing::read_file(json);
+  EXPECT_NE(text.find("\"task\": \"bus.a\""), std::string::npos) << text;
+  EXPECT_NE(text.find("\"status\": \"OK\""), std::string::npos) << text;
+  EXPECT_EQ(text.find("bus.b"), std::string::npos) << text;
 }
 
 // ------------------------------------------------------------------------------------------ not measurable

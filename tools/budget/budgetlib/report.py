@@ -51,6 +51,13 @@ def measure(task, sources, target):
     return Row(task, measured=value, note=note)
 
 
+def to_json(row):
+    t = row.task
+    return {"task": t.name, "group": t.group, "kind": t.kind, "stat": t.stat, "unit": t.unit,
+            "budget": t.budget, "measured": row.measured, "host": row.host,
+            "margin_percent": row.margin_percent, "status": row.status, "note": row.note}
+
+
 def _num(v):
     a = abs(v)
     if a >= 1000:
