@@ -3,3 +3,15 @@ muitare_test(test_tools_canbridge
   SOURCES cannelloni_codec_test.cpp bridge_process_test.cpp
   LIBS muitare_canbridge muitare_bus)
 add_dependencies(test_tools_canbridge muitare-canbridge muitare-canbus)
+
+# The bridge into the vcan VM (tools/vcan-vm/canbridge-check, ctest vcan_vm_canbridge): an echo that
+# runs in the VM on a real vcan0 (statically linked, like the other VM programs) and its host peer.
+if(NOT MUITARE_SAN)
+  add_executable(canbridge-vm-echo vm_echo.cpp)
+  target_link_libraries(canbridge-vm-echo PRIVATE muitare_bus)
+  target_link_options(canbridge-vm-echo PRIVATE -static)
+  add_executable(canbridge-vm-peer vm_peer.cpp)
+  target_link_libraries(canbridge-vm-peer PRIVATE muitare_bus)
+  add_test(NAME vcan_vm_canbridge COMMAND ${CMAKE_SOURCE_DIR}/tools/vcan-vm/canbridge-check ${CMAKE_BINARY_DIR})
+  set_tests_properties(vcan_vm_canbridge PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 400 LABELS "tools")
+endif()

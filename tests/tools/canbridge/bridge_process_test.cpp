@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "tests/tools/canbridge/bridge_helpers.hpp"
+#include "tests/tools/canbridge/numbered_frames.hpp"
 #include "tools/canbridge/cannelloni_codec.hpp"
 
 namespace muitare::testing {
@@ -35,19 +36,6 @@ std::unique_ptr<Child> start_bridge(const std::vector<std::string>& args, const 
 
 std::string loop(uint16_t port) { return "127.0.0.1:" + std::to_string(port); }
 
-// Frame i of a numbered stream: even = classic 29-bit 8 bytes, odd = CAN FD 64 bytes with BRS;
-// `base` tells the direction (the receiving port filters on it).
-can::Frame numbered(uint32_t base, uint32_t i) {
-  can::Frame f{};
-  f.can_id = (base + (i % 256)) | CAN_EFF_FLAG;
-  const bool fd = (i % 2) == 1;
-  f.len = fd ? 64 : 8;
-  f.flags = fd ? CANFD_FDF | CANFD_BRS : 0;
-  std::memcpy(f.data, &i, sizeof(i));
-  for (int k = 4; k < f.len; ++k) f.data[k] = static_cast<uint8_t>(i + k);
-  return f;
-}
-
 struct Flow {
   std::atomic<uint32_t> received{0};
   std::atomic<uint32_t> out_of_order{0};
@@ -66,7 +54,6 @@ std::unique_ptr<bus::PollablePort> open_filtered(const std::string& bus, uint32_
 // Sends n numbered frames on bus `from` and receives them on bus `to`, at most `window` in flight.
 // A bus delivers a frame only to clients it has already accepted, so the sender first repeats a sync
 // frame until the receiver has seen one (the reader, the bridges and both buses are then all joined).
-constexpr uint32_t kSyncMarker = 0xFFFFFFFFu;
 void run_flow(const std::string& from, const std::string& to, uint32_t base, uint32_t n, uint32_t window, Flow& flow,
               int timeout_ms) {
   auto tx = open_bus(from);
