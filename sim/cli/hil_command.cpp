@@ -44,7 +44,7 @@ int hil_command(int argc, char** argv) {
   cfg.scenario.seed = flags.seed("seed", 1);
   cfg.scenario.size_scale = flags.number("scale", 1.0, 0.05, 4.0);
   cfg.scenario.start_placement = parse_start_placement(flags.text("placement", "random"), "--placement");
-  const int columns = static_cast<int>(flags.integer("lidar-columns", 900, 8, 7200));
+  const int columns = static_cast<int>(flags.integer("lidar-columns", 900, 90, 7200));
   if (36000 % columns != 0)
     throw UsageError("flag --lidar-columns: " + std::to_string(columns) + " must divide 36000 (whole centidegrees)");
   // A VLP-16: 16 lasers from -15 to +15 degrees (2 degrees apart, ring r at -15 + 2 r), 10 Hz, 100 m.
@@ -79,7 +79,7 @@ int hil_command(int argc, char** argv) {
   install_stop_handlers();
   std::string lidar_error;
   std::unique_ptr<hil::LidarOutput> lidar =
-      hil::make_lidar_output(port_base, cfg.scenario.robots, columns, &lidar_error);
+      hil::make_lidar_output(port_base, cfg.scenario.robots, columns, cfg.scenario.lidar.rotation_hz, &lidar_error);
   if (!lidar) {
     std::fprintf(stderr, "muitare-sim hil: lidar: %s\n", lidar_error.c_str());
     return 1;

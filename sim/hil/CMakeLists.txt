@@ -2,6 +2,10 @@
 # lidar packets over UDP, real-time pacing, ground truth for the server's report.
 find_package(nlohmann_json 3 REQUIRED)
 
+# The simulator's lidar as VLP-16 packets (H1's files: vlp16_emitter.*).
+add_library(muitare_sim_vlp16 STATIC vlp16_emitter.cpp)
+target_link_libraries(muitare_sim_vlp16 PUBLIC muitare_sim muitare_sensor)
+
 add_library(muitare_sim_hil STATIC
   drive_node.cpp
   drive_bus.cpp
@@ -11,7 +15,7 @@ add_library(muitare_sim_hil STATIC
   hil_run.cpp
   lidar_output_factory.cpp
 )
-target_link_libraries(muitare_sim_hil PUBLIC muitare_sim muitare_bus muitare_protocol PRIVATE nlohmann_json::nlohmann_json)
+target_link_libraries(muitare_sim_hil PUBLIC muitare_sim muitare_sim_vlp16 muitare_bus muitare_protocol PRIVATE nlohmann_json::nlohmann_json)
 
 # The `hil` subcommand of muitare-sim (sim/cli/hil_command.cpp) needs this library, so it joins here.
 target_sources(muitare-sim PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/../cli/hil_command.cpp)

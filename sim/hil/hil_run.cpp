@@ -111,10 +111,10 @@ HilRun::HilRun(const HilConfig& config, std::unique_ptr<LidarOutput> lidar) : im
   Impl& m = *impl_;
   m.config = config;
   m.lidar = lidar ? std::move(lidar) : std::make_unique<NullLidarOutput>();
-  m.sim = std::make_unique<Simulation>(config.scenario);
-  bus::ErrorText err;
+  bus::ErrorText err;  // the bus first: a bus that is not there fails before the world is built
   m.port = bus::open_os_port(config.bus, bus::PortOptions{}, &err);
   if (!m.port) throw std::runtime_error("cannot open bus " + config.bus + ": " + err.c_str());
+  m.sim = std::make_unique<Simulation>(config.scenario);
   DriveNodeConfig drive = config.drive;
   drive.max_forward_mps = static_cast<float>(config.scenario.vehicle.max_speed_mps);
   drive.max_yaw_rate_rps = static_cast<float>(config.scenario.vehicle.max_yaw_rate_rps);

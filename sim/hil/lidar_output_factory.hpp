@@ -10,6 +10,8 @@
 namespace muitare::sim::hil {
 
 // nullptr on failure (a socket that cannot be opened), with the reason in *error.
-std::unique_ptr<LidarOutput> make_lidar_output(int port_base, int robots, int columns, std::string* error);
+// columns and rotation_hz: the simulated lidar's (one column = one VLP-16 firing).
+std::unique_ptr<LidarOutput> make_lidar_output(int port_base, int robots, int columns, double rotation_hz,
+                                               std::string* error);
 
 }  // namespace muitare::sim::hil

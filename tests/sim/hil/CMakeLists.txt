@@ -4,3 +4,7 @@ find_package(nlohmann_json 3 REQUIRED)
 muitare_test(test_sim_hil
   SOURCES drive_node_test.cpp realtime_pacer_test.cpp ground_truth_log_test.cpp simulated_hardware_test.cpp
   LIBS muitare_sim_hil nlohmann_json::nlohmann_json)
+muitare_test(test_sim_hil_process
+  SOURCES hil_command_test.cpp
+  LIBS muitare_bus muitare_protocol nlohmann_json::nlohmann_json)
+add_dependencies(test_sim_hil_process muitare-sim muitare-canbus)
