@@ -90,6 +90,9 @@ void Bridge::run_once(int timeout_ms) {
     if (wait_ms < 0 || left_ms < wait_ms) wait_ms = left_ms;
   }
   if (!to_bus_.empty() && (wait_ms < 0 || wait_ms > 1)) wait_ms = 1;
+  // A userspace bus port whose bus went away has no descriptor (-1, which poll ignores) and rejoins
+  // the restarted bus when called: come back for it.
+  if (port_->poll_fd() < 0 && (wait_ms < 0 || wait_ms > 100)) wait_ms = 100;
 
   pollfd fds[2 + kMaxLinkFds];
   fds[0] = pollfd{wake_fd_, POLLIN, 0};

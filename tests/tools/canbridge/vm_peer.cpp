@@ -1,7 +1,8 @@
 // canbridge-vm-peer BUS N: the host side of the bridge check into the vcan VM. Waits (sync frames)
 // until the echo in the VM answers through both bridges, sends N numbered frames (classic and CAN FD
 // alternating, at most 64 in flight) and checks every echo arrives in order and intact, then times
-// 200 single round trips, and sends the done marker. Exit 0 when all came back.
+// 200 single round trips, and sends the done marker (not with --keep: the echo then keeps running,
+// e.g. while agents in the VM work; tools/vcan-vm/hil). Exit 0 when all came back.
 #include <algorithm>
 #include <cstdio>
 #include <cstdlib>
@@ -31,12 +32,16 @@ bool next_echo(bus::PollablePort& port, can::Frame& f, TimeUs until) {
 
 int main(int argc, char** argv) {
   if (argc < 3) {
-    std::fprintf(stderr, "usage: canbridge-vm-peer BUS N [--wait-s S]\n");
+    std::fprintf(stderr, "usage: canbridge-vm-peer BUS N [--wait-s S] [--keep]\n");
     return 2;
   }
   const uint32_t n = static_cast<uint32_t>(std::atoi(argv[2]));
   int wait_s = 180;
-  if (argc >= 5 && std::strcmp(argv[3], "--wait-s") == 0) wait_s = std::atoi(argv[4]);
+  bool keep = false;
+  for (int i = 3; i < argc; ++i) {
+    if (std::strcmp(argv[i], "--wait-s") == 0 && i + 1 < argc) wait_s = std::atoi(argv[++i]);
+    else if (std::strcmp(argv[i], "--keep") == 0) keep = true;
+  }
   bus::ErrorText e;
   bus::PortOptions o;
   o.add_filter(0x200 | CAN_EFF_FLAG, 0x1FFFFF00u | CAN_EFF_FLAG);
@@ -96,7 +101,7 @@ int main(int argc, char** argv) {
     }
   }
   std::sort(rtt.begin(), rtt.end());
-  port->send(testing::numbered(0x100, testing::kDoneMarker), bus::monotonic_now_us() + 100000);
+  if (!keep) port->send(testing::numbered(0x100, testing::kDoneMarker), bus::monotonic_now_us() + 100000);
   const bool ok = got == n && bad == 0 && rtt.size() == 200;
   std::printf("canbridge-vm-peer: %u of %u frames back in order (%u wrong), %.0f frames/s each way; "
               "round trip p50 %.0f us, p99 %.0f us (%zu of 200)\n",
