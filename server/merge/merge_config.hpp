@@ -57,6 +57,25 @@ struct MergeConfig {
   // of the other segment, and matching it, adds one pair to the overlap.
   double extension_radius_m = 3.0;
 
+  // --- Uniqueness of a match (mui-tare only; the baselines take every match at face value). In an
+  // aliased world (identical floors, a featureless corridor, symmetric surroundings) a keyframe looks like
+  // several places of the other segment; such a match says nothing about *which* place it is. A pair is
+  // distinctive when every keyframe of the other segment farther than ambiguity_radius_m from the matched
+  // one is at least ambiguity_margin worse (a ratio test in the spirit of Lowe's). mui-tare merges only
+  // when, besides w >= merge_threshold, at least min_distinctive_pairs of the overlap are distinctive.
+  double ambiguity_radius_m = 10.0;
+  double ambiguity_margin = 0.05;
+  int ambiguity_candidates = 20;     // ring-key neighbours searched for the alternative
+  int min_distinctive_pairs = 3;
+  // Negative evidence (mui-tare only): a keyframe that T predicts within contradiction_radius_m of a
+  // keyframe of the other segment but whose descriptor does not match contradicts T. The candidate is
+  // rejected once it has min_contradictions and they outnumber the pairs found since detection by more
+  // than max_contradiction_share (of both). A true overlap contradicts rarely (3 against 26 new pairs in
+  // the synthetic overlap test); the planted aliased rooms 23 against 1.
+  double contradiction_radius_m = 1.5;
+  int min_contradictions = 4;
+  double max_contradiction_share = 0.5;
+
   // --- Transform (ICP between the associated clouds, started from the descriptor yaw).
   registration::IcpConfig icp;
   double icp_min_inlier_ratio = 0.5;   // below this the transform estimate is not trusted (candidate rejected)

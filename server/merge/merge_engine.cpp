@@ -55,6 +55,7 @@ const char* to_string(RejectReason r) {
     case RejectReason::kTimeout: return "timeout";
     case RejectReason::kNotConfirmed: return "not-confirmed";
     case RejectReason::kSegmentEnded: return "segment-ended";
+    case RejectReason::kContradicted: return "contradicted";
   }
   return "unknown";
 }
@@ -86,6 +87,9 @@ struct Candidate {
   std::vector<KeyframeMatch> pairs;  // query_index in a, target_index in b
   std::set<size_t> matched_a, matched_b;
   double sq_sum = 0;
+  int distinctive = 0;     // pairs that passed the uniqueness test (MergeConfig::ambiguity_margin)
+  int contradictions = 0;  // predicted overlaps (through T) whose descriptors did not match
+  int detected_L = 0;      // L at detection: pairs found later are confirmations of T
   Eigen::Isometry3d T_Aa_Ab = Eigen::Isometry3d::Identity();
   CandidateState state = CandidateState::kDetected;
   RejectReason reason = RejectReason::kNone;
@@ -231,6 +235,7 @@ struct MergeEngine::Impl {
         }
       }
       if (!found) continue;
+      best.alternative_distance = alternative_distance(desc, other, best.target_index);
       ++stats.place_matches;
       const MatchedSequence seq = tracker.add(best);
       if (seq.length() >= cfg.min_sequence_length) {
@@ -248,23 +253,58 @@ struct MergeEngine::Impl {
     const Segment& os = *store.segment(other);
     const size_t j = nearest_keyframe(os, T_Aother_Snew.translation());
     if (j >= os.keyframes.size()) return;
-    if ((os.keyframes[j].position_A() - T_Aother_Snew.translation()).norm() > cfg.extension_radius_m) return;
+    const double predicted_gap_m = (os.keyframes[j].position_A() - T_Aother_Snew.translation()).norm();
+    if (predicted_gap_m > cfg.extension_radius_m) return;
     if ((s_is_a ? c.matched_b : c.matched_a).count(j) || (s_is_a ? c.matched_a : c.matched_b).count(i)) return;
     // Yaw prior from the transform: T_Sj_Snew, in sectors.
     const double yaw = yaw_of(os.keyframes[j].T_A_S.inverse() * T_Aother_Snew);
     const double sector = 2.0 * std::numbers::pi / cfg.descriptor.sectors;
     const int prior = static_cast<int>(std::lround(yaw / sector));
-    const ScanContextMatch m = compare(data.at(s).descriptors[i], data.at(other).descriptors[j], prior, 3);
-    if (m.distance >= cfg.match_distance) return;
+    const ScanContext& desc = data.at(s).descriptors[i];
+    const ScanContextMatch m = compare(desc, data.at(other).descriptors[j], prior, 3);
+    if (m.distance >= cfg.match_distance) {
+      if (predicted_gap_m <= cfg.contradiction_radius_m) ++c.contradictions;
+      return;
+    }
     ++stats.place_matches;
-    add_pair(c, s_is_a ? KeyframeMatch{i, j, m.distance, m.yaw_rad} : KeyframeMatch{j, i, m.distance, -m.yaw_rad});
+    const double alt = alternative_distance(desc, other, j);
+    add_pair(c, s_is_a ? KeyframeMatch{i, j, m.distance, m.yaw_rad, alt} : KeyframeMatch{j, i, m.distance, -m.yaw_rad, alt});
   }
 
-  static void add_pair(Candidate& c, const KeyframeMatch& m) {
+  // The best descriptor distance of `desc` to a keyframe of `other` that lies farther than
+  // ambiguity_radius_m from keyframe `near` of `other` (in other's frame): the best "somewhere else".
+  double alternative_distance(const ScanContext& desc, SegmentId other, size_t near) const {
+    const Segment& os = *store.segment(other);
+    const auto& od = data.at(other);
+    const Eigen::Vector3d p_near = os.keyframes[near].position_A();
+    double best = 1.0;
+    for (const auto& [j, d2] : od.index.nearest(desc.ring_key, static_cast<size_t>(std::max(1, cfg.ambiguity_candidates)))) {
+      if ((os.keyframes[j].position_A() - p_near).norm() <= cfg.ambiguity_radius_m) continue;
+      best = std::min(best, compare(desc, od.descriptors[j]).distance);
+    }
+    return best;
+  }
+
+  bool distinctive(const KeyframeMatch& m) const { return m.alternative_distance - m.distance >= cfg.ambiguity_margin; }
+
+  void add_pair(Candidate& c, const KeyframeMatch& m) const {
     c.pairs.push_back(m);
     c.matched_a.insert(m.query_index);
     c.matched_b.insert(m.target_index);
     c.sq_sum += m.distance * m.distance;
+    if (distinctive(m)) ++c.distinctive;
+  }
+
+  bool contradicted(const Candidate& c) const {
+    const int confirmed = c.L() - c.detected_L;
+    return c.contradictions >= cfg.min_contradictions &&
+           c.contradictions > cfg.max_contradiction_share * (c.contradictions + confirmed);
+  }
+
+  // Alg. 1's merge condition w >= w_thresh; mui-tare also asks for enough unique (non-aliased) pairs.
+  bool merge_ready(const Candidate& c) const {
+    if (w_of(c) < cfg.merge_threshold) return false;
+    return cfg.strategy != MergeStrategy::kMuiTare || c.distinctive >= cfg.min_distinctive_pairs;
   }
 
   void try_create_candidate(SegmentId s, SegmentId other, const MatchedSequence& seq) {
@@ -295,6 +335,7 @@ struct MergeEngine::Impl {
       if (transforms_close(T, c.T_Aa_Ab, 3.0, 0.3)) return;
     }
     for (const auto& p : seq.pairs) add_pair(c, p);
+    c.detected_L = c.L();
     c.id = next_candidate++;
     ++stats.candidates;
     const bool icp_ok = refine_transform(c);
@@ -459,6 +500,10 @@ struct MergeEngine::Impl {
       }
       return;
     }
+    if (cfg.strategy == MergeStrategy::kMuiTare && contradicted(c)) {
+      reject(c, RejectReason::kContradicted);
+      return;
+    }
     const double w = w_of(c);
     switch (c.state) {
       case CandidateState::kDetected: {
@@ -466,7 +511,7 @@ struct MergeEngine::Impl {
           finish_merge(c, /*refine=*/false);
           return;
         }
-        if (cfg.strategy == MergeStrategy::kMuiTare && w >= cfg.merge_threshold) {
+        if (cfg.strategy == MergeStrategy::kMuiTare && merge_ready(c)) {
           finish_merge(c, /*refine=*/true);
           return;
         }
@@ -516,7 +561,7 @@ struct MergeEngine::Impl {
             return;
           }
         } else {
-          if (w >= cfg.merge_threshold) {
+          if (merge_ready(c)) {
             finish_merge(c, /*refine=*/true);
             return;
           }

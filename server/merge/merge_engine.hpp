@@ -82,6 +82,7 @@ enum class RejectReason : uint8_t {
   kTimeout,            // the verifying agent could not reach / finish
   kNotConfirmed,       // trust: repetition found no consistent match
   kSegmentEnded,       // a member rebooted (its session ended) before the merge
+  kContradicted,       // mui-tare: where T predicts an overlap, most keyframes did not match
 };
 const char* to_string(RejectReason r);
 

@@ -17,6 +17,9 @@ struct KeyframeMatch {
   size_t target_index = 0;
   double distance = 1.0;
   double yaw_rad = 0;
+  // Best Scan Context distance of the query keyframe to the target segment at another place (farther than
+  // MergeConfig::ambiguity_radius_m from target_index): close to `distance` means the match is not unique.
+  double alternative_distance = 1.0;
 };
 
 struct MatchedSequence {

@@ -41,7 +41,7 @@ struct IcpTarget::Tree {
   CloudAdaptor adaptor;
   KdTree index;
   explicit Tree(const std::vector<Eigen::Vector3f>* pts)
-      : adaptor{pts}, index(3, adaptor, nanoflann::KDTreeSingleIndexAdaptorParams(10)) {
+      : adaptor{pts}, index(3, adaptor, nanoflann::KDTreeSingleIndexAdaptorParams(16)) {
     index.buildIndex();
   }
 };
@@ -112,6 +112,9 @@ IcpResult align_point_to_plane(const std::vector<Eigen::Vector3f>& source, const
   Eigen::Isometry3d T = T_init;
   Eigen::Matrix<double, 6, 6> H = Eigen::Matrix<double, 6, 6>::Zero();
   bool converged = false;
+  const size_t coarse_stride =
+      config.coarse_source_points > 0 ? std::max<size_t>(1, src.size() / static_cast<size_t>(config.coarse_source_points)) : 1;
+  bool coarse = coarse_stride > 1;
   int it = 0;
   for (; it < config.max_iterations; ++it) {
     H.setZero();
@@ -119,7 +122,9 @@ IcpResult align_point_to_plane(const std::vector<Eigen::Vector3f>& source, const
     int pairs = 0;
     inliers = 0;
     sq_sum = 0;
-    for (const auto& p : src) {
+    const size_t stride = coarse ? coarse_stride : 1;
+    for (size_t k = 0; k < src.size(); k += stride) {
+      const Eigen::Vector3d& p = src[k];
       const Eigen::Vector3d q = T * p;
       size_t j = 0;
       float d2 = 0;
@@ -140,6 +145,10 @@ IcpResult align_point_to_plane(const std::vector<Eigen::Vector3f>& source, const
       b.noalias() += w * J * r;
       ++pairs;
     }
+    if (pairs < config.min_correspondences && coarse) {  // too few in the subset: decide on every point
+      coarse = false;
+      continue;
+    }
     if (pairs < config.min_correspondences) {
       result.iterations = it;
       return result;
@@ -152,6 +161,13 @@ IcpResult align_point_to_plane(const std::vector<Eigen::Vector3f>& source, const
       return result;
     }
     T = exp_update(d) * T;
+    if (coarse) {
+      const double f = config.coarse_until_factor;
+      if (d.head<3>().norm() < f * config.convergence_rotation_rad && d.tail<3>().norm() < f * config.convergence_translation_m) {
+        coarse = false;
+      }
+      continue;
+    }
     if (d.head<3>().norm() < config.convergence_rotation_rad && d.tail<3>().norm() < config.convergence_translation_m) {
       converged = true;
       ++it;

@@ -19,6 +19,11 @@ struct IcpConfig {
   double convergence_rotation_rad = 1e-4;   // ... and rotates less than this (0.006 deg)
   double inlier_distance_m = 0.3;      // a source point is an inlier when its nearest target is closer
   int min_correspondences = 20;        // fewer valid pairs: not converged
+  // Speed: while the updates are large, iterate on an evenly strided subset of about this many source
+  // points (the nearest-neighbour search dominates the cost); the last iterations, the convergence test
+  // and the quality figures always use every point. 0 = always every point.
+  int coarse_source_points = 1500;
+  double coarse_until_factor = 10.0;  // back to every point once an update is below this x the thresholds
 };
 
 struct IcpResult {

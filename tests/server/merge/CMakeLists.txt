@@ -1,7 +1,8 @@
 muitare_test(merge_unit_test
   SOURCES inner_connection_test.cpp scan_context_test.cpp sequence_matching_test.cpp submap_graph_test.cpp
   LIBS muitare_merge)
-muitare_test(merge_engine_test SOURCES merge_engine_test.cpp merge_state_machine_test.cpp LIBS muitare_merge)
+muitare_test(merge_engine_test SOURCES merge_engine_test.cpp merge_state_machine_test.cpp merge_cycle_test.cpp
+  LIBS muitare_merge)
 add_executable(bench-merge bench_merge.cpp)
 target_link_libraries(bench-merge PRIVATE muitare_merge muitare_cloud_file)
 if(TARGET muitare_merge_replay)

@@ -49,12 +49,27 @@ TEST(MergeEngineEndToEnd, MuiTareRejectsThePlantedFalseOverlap) {
   print(r, "mui-tare aliased");
   EXPECT_FALSE(merged(r));
   EXPECT_GE(r.stats.candidates, 1u) << "the aliased rooms must be detected as a candidate";
+  // Agent 2 drives on past the aliased room: where T predicts agent 1's keyframes, its own do not match
+  // (negative evidence), so the connection is removed, at the latest by the eq. 3 gain during verification.
+  const bool rejected = std::any_of(r.events.begin(), r.events.end(), [](const MergeEvent& e) {
+    return e.kind == MergeEvent::Kind::kRejected &&
+           (e.reason == RejectReason::kLowGain || e.reason == RejectReason::kContradicted);
+  });
+  EXPECT_TRUE(rejected);
+  EXPECT_EQ(r.submaps.size(), 2u);
+}
+
+TEST(MergeEngineEndToEnd, WithoutNegativeEvidenceTheGainRejectsTheFalseOverlapDuringVerification) {
+  MergeConfig cfg;
+  cfg.min_contradictions = 1 << 20;  // contradictions off: eq. 3 alone has to do it
+  const auto r = test::run(test::aliased_scenario(), cfg);
+  print(r, "mui-tare aliased, no contradictions");
+  EXPECT_FALSE(merged(r));
   EXPECT_TRUE(r.any_request) << "a candidate below the threshold is verified actively";
   const bool rejected_low_gain = std::any_of(r.events.begin(), r.events.end(), [](const MergeEvent& e) {
     return e.kind == MergeEvent::Kind::kRejected && e.reason == RejectReason::kLowGain;
   });
   EXPECT_TRUE(rejected_low_gain);
-  EXPECT_EQ(r.submaps.size(), 2u);
 }
 
 TEST(MergeEngineEndToEnd, SmmrMergesTheFalseOverlap) {
