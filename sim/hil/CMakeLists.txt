@@ -20,3 +20,6 @@ target_link_libraries(muitare_sim_hil PUBLIC muitare_sim muitare_sim_vlp16 muita
 # The `hil` subcommand of muitare-sim (sim/cli/hil_command.cpp) needs this library, so it joins here.
 target_sources(muitare-sim PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/../cli/hil_command.cpp)
 target_link_libraries(muitare-sim PRIVATE muitare_sim_hil)
+
+add_executable(bench-hil bench/bench_hil.cpp)
+target_link_libraries(bench-hil PRIVATE muitare_sim_hil)
