@@ -22,12 +22,13 @@ bool parse_number(const std::string& text, double lo, double hi, double& out) {
 const char* server_usage() {
   return "usage: muitare-server --bus socketcan:IF|bus:NAME [--strategy mui-tare|mtare|trust|smmr|tare]\n"
          "                      [--out DIR] [--name NAME] [--duration-s S] [--ground-truth FILE]\n"
-         "                      [--progress auto|off] [--wait-bus-s S] [--can fd|classic]\n"
+         "                      [--ground-truth-wait-s S] [--progress auto|off] [--wait-bus-s S] [--can fd|classic]\n"
          "                      [--bitrate NOMINAL[:DATA]] [--seed S]\n"
          "  Runs the exploration server on a CAN bus in real time until SIGINT/SIGTERM or --duration-s,\n"
          "  then writes the run report to DIR/NAME (summary.json, timeline.csv, plots, map.ply, map.pcd).\n"
          "  --ground-truth FILE: muitare-sim hil's ground truth, read at shutdown (explored volume, merge\n"
-         "  errors, distances). --bitrate only scales the bus-load figure (default 1000000:5000000).\n";
+         "  errors, distances), waiting up to --ground-truth-wait-s (5) for it to appear. --bitrate only scales the\n"
+         "  bus-load figure (default 1000000:5000000).\n";
 }
 
 ParseOutcome parse_server_options(int argc, const char* const* argv) {
@@ -62,6 +63,9 @@ ParseOutcome parse_server_options(int argc, const char* const* argv) {
     } else if (a == "--ground-truth") {
       if (v.empty()) return fail("--ground-truth: empty path");
       o.ground_truth = v;
+    } else if (a == "--ground-truth-wait-s") {
+      if (!parse_number(v, 0, 600, x)) return fail("--ground-truth-wait-s: 0..600 seconds");
+      o.ground_truth_wait_s = x;
     } else if (a == "--progress") {
       if (v == "auto") o.progress = ServerProcessOptions::Progress::kAuto;
       else if (v == "off") o.progress = ServerProcessOptions::Progress::kOff;

@@ -10,6 +10,7 @@
 #include <sys/socket.h>
 
 #include <filesystem>
+#include <fstream>
 #include <nlohmann/json.hpp>
 #include <random>
 
@@ -106,7 +107,8 @@ TEST_F(HilProcesses, ServerRestartedMidRun) {
   auto second = start_server("second");
   EXPECT_TRUE(wait_text(*second, "agent 1 joined", 5000)) << second->err();
   EXPECT_EQ(a1->wait(0), -1) << "the agent outlived the server's crash";
-  stop_cleanly(*second, "second server");
+  second->signal(SIGTERM);  // SIGTERM stops it as cleanly as SIGINT
+  EXPECT_EQ(second->wait(20000), 0) << second->err();
   EXPECT_EQ(summary("second")["agents"], 1);
   stop_cleanly(*a1, "agent");
   stop_cleanly(*bus, "bus");
@@ -218,6 +220,74 @@ TEST_F(HilProcesses, GarbageOnTheLidarPort) {
   stop_cleanly(*a1, "agent");
   stop_cleanly(*server, "server");
   EXPECT_EQ(summary("garbage")["extra"]["agent_events"]["lost"], 0) << "the agent kept its heartbeat";
+  stop_cleanly(*bus, "bus");
+}
+
+// The server's own bad input: usage errors (2), no bus (1, saying so), an unwritable report folder (1,
+// saying so), a ground-truth file that is missing or malformed (report without it, 0).
+TEST_F(HilProcesses, ServerRefusesBadUsageAndSaysWhy) {
+  std::string err;
+  EXPECT_EQ(run({tool("muitare-server")}, "usage0", nullptr, &err), 2);
+  EXPECT_NE(err.find("--bus is required"), std::string::npos) << err;
+  EXPECT_EQ(run({tool("muitare-server"), "--bus", "bus:x", "--strategy", "fastest"}, "usage1", nullptr, &err), 2);
+  EXPECT_NE(err.find("--strategy"), std::string::npos) << err;
+  EXPECT_EQ(run({tool("muitare-server"), "--help"}, "usage2", nullptr, &err), 0);
+  EXPECT_EQ(run({tool("muitare-server"), "--bus", "bus:" + bus_ + "none", "--wait-bus-s", "0.3"}, "nobus", nullptr, &err),
+            1);
+  EXPECT_NE(err.find("no userspace bus"), std::string::npos) << err;
+}
+
+TEST_F(HilProcesses, UnwritableReportFolderIsAnError) {
+  auto bus = start_bus("bus");
+  std::string err;
+  EXPECT_EQ(run({tool("muitare-server"), "--bus", "bus:" + bus_, "--out", "/proc/muitare", "--name", "r",
+                 "--duration-s", "0.5", "--progress", "off"},
+                "unwritable", nullptr, &err),
+            1);
+  EXPECT_NE(err.find("cannot create /proc/muitare/r"), std::string::npos) << err;
+  stop_cleanly(*bus, "bus");
+}
+
+TEST_F(HilProcesses, GroundTruthFillsTheReportOrIsReportedMissing) {
+  auto bus = start_bus("bus");
+  auto a1 = start_agent(1, "a1");
+  const double now = static_cast<double>(std::chrono::duration_cast<std::chrono::milliseconds>(
+                                             std::chrono::system_clock::now().time_since_epoch())
+                                             .count()) *
+                     1e-3;
+  const std::string truth = out_ + "/truth.json";
+  {
+    nlohmann::json g = {{"world", "rooms"},
+                        {"explorable_volume_m3", 200.0},
+                        {"clock", "unix"},
+                        {"timeline", {{{"t_unix_s", now - 10}, {"explored_m3", 5.0}}, {{"t_unix_s", now}, {"explored_m3", 50.0}}}},
+                        {"robots",
+                         {{{"node", 1},
+                           {"trajectory",
+                            {{{"t_unix_s", now - 10}, {"x", 0}, {"y", 0}, {"z", 0}, {"yaw", 0}},
+                             {{"t_unix_s", now + 100}, {"x", 3}, {"y", 4}, {"z", 0}, {"yaw", 0}}}}}}}};
+    std::ofstream(truth) << g.dump();
+  }
+  Child with({tool("muitare-server"), "--bus", "bus:" + bus_, "--out", out_, "--name", "truth", "--duration-s", "1.5",
+              "--progress", "off", "--ground-truth", truth},
+             "server-truth");
+  Child without({tool("muitare-server"), "--bus", "bus:" + bus_, "--out", out_, "--name", "notruth", "--duration-s",
+                 "1.5", "--progress", "off", "--ground-truth", out_ + "/missing.json", "--ground-truth-wait-s", "0.2"},
+                "server-notruth");
+  EXPECT_EQ(with.wait(20000), 0) << with.err();
+  EXPECT_EQ(without.wait(20000), 0) << without.err();
+  const auto s = summary("truth");
+  EXPECT_EQ(s["world"], "rooms");
+  EXPECT_DOUBLE_EQ(s["explorable_volume_m3"].get<double>(), 200.0);
+  EXPECT_DOUBLE_EQ(s["explored_volume_m3"].get<double>(), 50.0);
+  EXPECT_DOUBLE_EQ(s["explored_share"].get<double>(), 0.25);
+  EXPECT_NEAR(s["distance_per_agent_m"][0].get<double>(), 5.0, 1e-9);
+  EXPECT_EQ(s["extra"]["ground_truth"], "read");
+  const auto n = summary("notruth");
+  EXPECT_TRUE(n["explored_volume_m3"].is_null());
+  EXPECT_NE(n["extra"]["ground_truth"].get<std::string>().find("cannot read"), std::string::npos);
+  EXPECT_NE(without.err().find("report without ground truth"), std::string::npos) << without.err();
+  stop_cleanly(*a1, "agent");
   stop_cleanly(*bus, "bus");
 }
 

@@ -25,7 +25,7 @@ TEST(ServerOptions, Defaults) {
 TEST(ServerOptions, EveryFlag) {
   const auto r = parse({"--bus", "socketcan:vcan0", "--strategy", "smmr", "--out", "/tmp/x", "--name", "run1",
                         "--duration-s", "12.5", "--ground-truth", "gt.json", "--progress", "off", "--wait-bus-s", "3",
-                        "--can", "classic", "--bitrate", "500000", "--seed", "7"});
+                        "--can", "classic", "--bitrate", "500000", "--seed", "7", "--ground-truth-wait-s", "0.5"});
   ASSERT_TRUE(r.options) << r.error;
   const auto& o = *r.options;
   EXPECT_EQ(o.strategy, Strategy::kSmmr);
@@ -39,6 +39,7 @@ TEST(ServerOptions, EveryFlag) {
   EXPECT_EQ(o.nominal_bps, 500000u);
   EXPECT_EQ(o.data_bps, 500000u);
   EXPECT_EQ(o.seed, 7u);
+  EXPECT_DOUBLE_EQ(o.ground_truth_wait_s, 0.5);
   const auto fd = parse({"--bus", "bus:a", "--bitrate", "1000000:8000000"});
   ASSERT_TRUE(fd.options) << fd.error;
   EXPECT_EQ(fd.options->data_bps, 8000000u);
@@ -60,6 +61,7 @@ TEST(ServerOptions, RefusesBadInputWithTheFlagNamed) {
       {{"--bus", "bus:a", "--bitrate", "5"}, "--bitrate"},
       {{"--bus", "bus:a", "--bitrate", "1000000:10"}, "--bitrate"},
       {{"--bus", "bus:a", "--seed", "1.5"}, "--seed"},
+      {{"--bus", "bus:a", "--ground-truth-wait-s", "-2"}, "--ground-truth-wait-s"},
       {{"--bus", "bus:a", "--frobnicate", "1"}, "unknown option"},
       {{"--bus"}, "needs a value"},
   };
