@@ -74,8 +74,8 @@ Status Vlp16UdpSource::open(const char* endpoint, char* error, size_t error_size
   // by the sensor timestamps' gaps.
   const int rcvbuf = 1 << 20;
   (void)::setsockopt(fd_, SOL_SOCKET, SO_RCVBUF, &rcvbuf, sizeof rcvbuf);
-  const int reuse = 1;
-  (void)::setsockopt(fd_, SOL_SOCKET, SO_REUSEADDR, &reuse, sizeof reuse);
+  // No SO_REUSEADDR: a second agent on the same port must fail here (with it, Linux would let both
+  // bind and deliver each datagram to only one of them).
   sockaddr_in a{};
   a.sin_family = AF_INET;
   a.sin_port = htons(e.port);

@@ -11,6 +11,7 @@
 #include <gtest/gtest.h>
 
 #include <random>
+#include <string>
 #include <vector>
 
 #include "tests/shared/sensor/vlp16_test_packets.hpp"
@@ -106,6 +107,10 @@ TEST(Vlp16UdpSource, OpenReportsBadEndpointsAndBusyPorts) {
   EXPECT_NE(a.bound_port(), 0);
   ScanChunk ch;
   EXPECT_FALSE(a.next_chunk(ch));  // nothing sent: non-blocking, no chunk
+  // Two agents on one port: the second is refused, not silently starved.
+  const std::string taken = "127.0.0.1:" + std::to_string(a.bound_port());
+  EXPECT_EQ(b.open(taken.c_str(), why, sizeof why), Status::kIoError);
+  EXPECT_NE(std::string(why).find("in use"), std::string::npos) << why;
   // 10.255.255.1 is not an address of this host: bind fails with the OS's reason.
   EXPECT_EQ(b.open("10.255.255.1:0", why, sizeof why), Status::kIoError);
   EXPECT_NE(std::string(why).find("bind"), std::string::npos);

@@ -216,7 +216,7 @@ TEST(Vlp16Hostile, WrongLengths) {
   const Payload good = make_packet(0, 0, 40);
   for (size_t n : {0, 1, 100, 1205, 1207, 1248, 2000}) {
     Payload b(n, 0);
-    std::memcpy(b.data(), good.data(), std::min(n, good.size()));
+    if (n > 0) std::memcpy(b.data(), good.data(), std::min(n, good.size()));
     EXPECT_EQ(decode_reason(b), Reject::kLength) << n;
   }
   Packet p;
