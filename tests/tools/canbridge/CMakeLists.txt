@@ -15,3 +15,13 @@ if(NOT MUITARE_SAN)
   add_test(NAME vcan_vm_canbridge COMMAND ${CMAKE_SOURCE_DIR}/tools/vcan-vm/canbridge-check ${CMAKE_BINARY_DIR})
   set_tests_properties(vcan_vm_canbridge PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 400 LABELS "tools")
 endif()
+
+# The HIL run with the agents in the VM on real vcan0 (tools/vcan-vm/hil), short: it checks the
+# mechanics (agents registered through the bridges, keyframes, clean exits in the VM, frames both
+# ways); the exploration figures are hil_run's (tests/hil), so they are not required here.
+if(NOT MUITARE_SAN AND TARGET muitare-agent AND TARGET muitare-sim AND TARGET muitare-server)
+  add_test(NAME vcan_vm_hil
+    COMMAND ${CMAKE_SOURCE_DIR}/tools/vcan-vm/hil ${CMAKE_BINARY_DIR} --seconds 40 --min-merges 0 --min-explored 0.2
+            --out ${CMAKE_BINARY_DIR}/vm-hil-runs --name ctest)
+  set_tests_properties(vcan_vm_hil PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 400 LABELS "tools")
+endif()
