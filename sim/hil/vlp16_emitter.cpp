@@ -76,10 +76,18 @@ void Vlp16PacketStream::add(const LidarChunk& chunk, uint64_t t_unix_us, std::ve
     // chunk.stamp_us), the column fired at column * us_per_column of sim time.
     const double sim_us = static_cast<double>(column) * us_per_column;
     const double t = static_cast<double>(t_unix_us) - (static_cast<double>(chunk.stamp_us) - sim_us);
+    // The caller's clock reading jitters from step to step (the real-time loop wakes late or early): a
+    // firing is never stamped before the previous one, or the receiver would take its packet for a late one.
+    uint64_t t_us = t > 0 ? static_cast<uint64_t>(t) : 0;
+    if (have_time_ && t_us <= last_time_us_) {
+      t_us = last_time_us_ + 1;
+      ++clamped_times_;
+    }
+    have_time_ = true;
+    last_time_us_ = t_us;
     const int c = chunk.first_column + static_cast<int>(i);
     const uint16_t azimuth_s = static_cast<uint16_t>(static_cast<int64_t>(c) * 36000 / columns_ % 36000);
-    add_firing(v::sensor_azimuth_of(azimuth_s, v::Mount::kInverted), &distances_[i * v::kLasers],
-               t > 0 ? static_cast<uint64_t>(t) : 0, out);
+    add_firing(v::sensor_azimuth_of(azimuth_s, v::Mount::kInverted), &distances_[i * v::kLasers], t_us, out);
   }
   have_last_ = true;
   last_column_ = first + n - 1;

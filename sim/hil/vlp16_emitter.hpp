@@ -37,6 +37,7 @@ class Vlp16PacketStream {
   uint64_t points_encoded() const { return points_encoded_; }
   uint64_t points_unmapped() const { return points_unmapped_; }  // ring/azimuth not a column (counted, dropped)
   uint64_t discontinuities() const { return discontinuities_; }  // a slice not following the last one
+  uint64_t clamped_times() const { return clamped_times_; }  // firings stamped later than the caller's clock said
 
  private:
   void add_firing(uint16_t azimuth_cdeg, const uint16_t* distance, uint64_t t_unix_us, std::vector<Vlp16Bytes>& out);
@@ -47,8 +48,10 @@ class Vlp16PacketStream {
   size_t firing_ = 0;  // firings already in packet_
   bool have_last_ = false;
   uint64_t last_column_ = 0;  // scan_index * columns + column of the last firing
+  bool have_time_ = false;
+  uint64_t last_time_us_ = 0;  // CLOCK_REALTIME of the last firing: stamps never go backwards
   std::vector<uint16_t> distances_;  // scratch: [column of the slice][laser]
-  uint64_t packets_ = 0, points_encoded_ = 0, points_unmapped_ = 0, discontinuities_ = 0;
+  uint64_t packets_ = 0, points_encoded_ = 0, points_unmapped_ = 0, discontinuities_ = 0, clamped_times_ = 0;
 };
 
 // A UDP socket that sends datagrams to one IPv4 address and port, non-blocking (a full send buffer

@@ -171,3 +171,32 @@ TEST(Vlp16HilInput, EmitterRefusesTooFewColumnsAndCountsGaps) {
   stream.add(c, kUnixBase + 40'000, out);
   EXPECT_EQ(stream.points_unmapped(), 1u);
 }
+
+TEST(Vlp16HilInput, JitteryWallClockNeverMakesALatePacket) {
+  // The real-time loop reads CLOCK_REALTIME once per step; it wakes up to a few ms late. Stamps derived
+  // from those readings must still increase, or the agent drops packets as late.
+  hil::Vlp16PacketStream stream(900);
+  sensor::Vlp16ScanAssembler assembler;
+  std::vector<hil::Vlp16Bytes> out;
+  for (uint32_t step = 0; step < 60; ++step) {
+    LidarChunk c;
+    c.scan_index = step / 10;
+    c.first_column = static_cast<uint16_t>(step % 10 * 90);
+    c.end_column = static_cast<uint16_t>(c.first_column + 90);
+    c.stamp_us = (step + 1) * 10'000ull;
+    const uint64_t late_by = step % 3 == 1 ? 4'000 : 0;  // every third step read 4 ms late
+    out.clear();
+    stream.add(c, kUnixBase + c.stamp_us + late_by, out);
+    for (const auto& p : out) {
+      assembler.add(p.data(), p.size(), c.stamp_us);
+      sensor::PointChunk ch;
+      while (assembler.take(ch, false)) {
+      }
+    }
+  }
+  EXPECT_GT(stream.clamped_times(), 0u);
+  EXPECT_EQ(assembler.counters().out_of_order, 0u);
+  EXPECT_EQ(assembler.counters().duplicates, 0u);
+  EXPECT_EQ(assembler.counters().accepted, stream.packets());
+  EXPECT_EQ(assembler.counters().scans, 5u);
+}
