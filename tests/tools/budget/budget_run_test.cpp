@@ -370,6 +370,7 @@ TEST(BudgetRun, UnknownTaskTargetOrOptionExitsTwo) {
   expect_input_error({b, "--budgets", yaml, "--frobnicate"}, "unrecognized arguments");
   expect_input_error({b, "--budgets", yaml, "--repeats", "0"}, "--repeats must be 1..1000");
   expect_input_error({dir.path() + "/no-build", "--budgets", yaml}, "does not exist");
+  expect_input_error({b, "--only", "server.plan_local", "--deterministic-only"}, "no deterministic task selected");
   expect_input_error({}, "the following arguments are required");
   // A bad class definition in the file.
   std::string bad = budgets_with(model_task("bus.a", 99));
