@@ -2,6 +2,7 @@
 // timeout, read what they printed. Test-only helper.
 #pragma once
 
+#include <fcntl.h>
 #include <signal.h>
 #include <spawn.h>
 #include <sys/wait.h>
