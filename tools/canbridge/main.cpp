@@ -92,7 +92,8 @@ int main(int argc, char** argv) {
       if (!parse_number(argv[++i], 60'000'000, v)) return usage("--timeout-us takes 0..60000000");
       cfg.batch_timeout_us = static_cast<uint32_t>(v);
     } else if (a == "--max-datagram" && has_value) {
-      if (!parse_number(argv[++i], kMaxDatagram, v)) return usage("--max-datagram out of range");
+      if (!parse_number(argv[++i], kMaxDatagram, v) || v <= kHeaderSize + kMaxEncodedFrame)
+        return usage("--max-datagram takes 76..65507 bytes (room for the header and one 64-byte frame)");
       cfg.max_datagram = v;
     } else if (a == "--reconnect-ms" && has_value) {
       if (!parse_number(argv[++i], 600'000, v) || v == 0) return usage("--reconnect-ms takes 1..600000");

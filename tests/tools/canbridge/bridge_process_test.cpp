@@ -313,6 +313,9 @@ TEST(CanbridgeCli, UsageErrorsAndAMissingBus) {
   EXPECT_EQ(run({tool("muitare-canbridge"), "--bus", "bus:x", "--udp", "--peer", "nohost.invalid:5"}, "cli3", nullptr, &err), 1);
   EXPECT_EQ(run({tool("muitare-canbridge"), "--bus", "bus:x", "--udp", "--queue", "0"}, "cli4", nullptr, &err), 1);
   EXPECT_EQ(run({tool("muitare-canbridge"), "--bus", "bus:x", "--tcp", "--listen", "99999"}, "cli5", nullptr, &err), 1);
+  EXPECT_EQ(run({tool("muitare-canbridge"), "--bus", "bus:x", "--udp", "--max-datagram", "75"}, "cli9", nullptr, &err), 1);
+  EXPECT_EQ(run({tool("muitare-canbridge"), "--bus", "bus:x", "--udp", "-t", "-1"}, "cli10", nullptr, &err), 1);
+  EXPECT_EQ(run({tool("muitare-canbridge"), "--bus", "bus:x", "--udp", "--bogus"}, "cli11", nullptr, &err), 1);
   EXPECT_EQ(run({tool("muitare-canbridge"), "--bus", "bus:" + bus_name("none"), "--udp", "--peer", "127.0.0.1:9",
                  "--listen", "0"},
                 "cli6", nullptr, &err),
