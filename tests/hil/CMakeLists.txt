@@ -11,3 +11,13 @@ add_test(NAME hil_run
   COMMAND ${CMAKE_SOURCE_DIR}/tools/hil/run ${CMAKE_BINARY_DIR} --bus userspace --seconds 40
           --out ${CMAKE_BINARY_DIR}/hil-runs --name ctest)
 set_tests_properties(hil_run PROPERTIES LABELS "hil" TIMEOUT 170)
+
+# SocketCAN re-open after the interface is deleted and created again: skipped without kernel CAN, run for
+# real in the vcan VM (tools/vcan-vm/run runs every program in BUILD/vm-tests).
+muitare_test(test_hil_socketcan_reopen SOURCES socketcan_reopen_test.cpp LIBS muitare_bus)
+if(NOT MUITARE_SAN)
+  add_executable(vm_socketcan_reopen_test socketcan_reopen_test.cpp)
+  target_link_libraries(vm_socketcan_reopen_test PRIVATE muitare_bus GTest::gtest GTest::gtest_main Threads::Threads)
+  target_link_options(vm_socketcan_reopen_test PRIVATE -static)
+  set_target_properties(vm_socketcan_reopen_test PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/vm-tests)
+endif()

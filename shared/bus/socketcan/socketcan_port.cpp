@@ -9,6 +9,7 @@
 #include <sys/socket.h>
 #include <unistd.h>
 
+#include <cstdio>
 #include <cstring>
 
 #include "shared/bus/fd_send.hpp"
@@ -23,8 +24,34 @@ bool set_int_option(int fd, int level, int name, int value) {
 
 }  // namespace
 
-SocketCanPort::SocketCanPort(int fd, int mtu, const PortOptions& options)
-    : fd_(fd), mtu_(mtu), options_(options) {}
+SocketCanPort::SocketCanPort(int fd, int mtu, const char* ifname, const PortOptions& options)
+    : fd_(fd), mtu_(mtu), options_(options) {
+  std::snprintf(ifname_, sizeof(ifname_), "%s", ifname);
+}
+
+void SocketCanPort::mark_lost() {
+  if (!lost_) ++losses_;
+  lost_ = true;
+  if (fd_ >= 0) ::close(fd_);
+  fd_ = -1;
+  kernel_drops_ = 0;
+  last_attempt_us_ = monotonic_now_us();
+}
+
+bool SocketCanPort::try_reopen() {
+  if (!lost_) return true;
+  const TimeUs now = monotonic_now_us();
+  if (now - last_attempt_us_ < kReopenIntervalUs) return false;
+  last_attempt_us_ = now;
+  std::unique_ptr<SocketCanPort> fresh = open(ifname_, options_, nullptr);
+  if (!fresh) return false;
+  fd_ = fresh->fd_;
+  mtu_ = fresh->mtu_;
+  fresh->fd_ = -1;
+  lost_ = false;
+  ++reopens_;
+  return true;
+}
 
 SocketCanPort::~SocketCanPort() {
   if (fd_ >= 0) ::close(fd_);
@@ -58,7 +85,7 @@ std::unique_ptr<SocketCanPort> SocketCanPort::open(const char* ifname, const Por
     return nullptr;
   }
   ifreq ifr{};
-  std::strncpy(ifr.ifr_name, ifname, IFNAMSIZ - 1);
+  std::snprintf(ifr.ifr_name, IFNAMSIZ, "%s", ifname);
   int mtu = CAN_MTU;
   if (::ioctl(fd, SIOCGIFMTU, &ifr) == 0) mtu = ifr.ifr_mtu;
   if (mtu != static_cast<int>(CAN_MTU) && mtu != static_cast<int>(CANFD_MTU)) {
@@ -86,7 +113,7 @@ std::unique_ptr<SocketCanPort> SocketCanPort::open(const char* ifname, const Por
     ::close(fd);
     return nullptr;
   }
-  std::unique_ptr<SocketCanPort> port(new SocketCanPort(fd, mtu, options));
+  std::unique_ptr<SocketCanPort> port(new SocketCanPort(fd, mtu, ifname, options));
   if (port->set_filters(options.filters, options.filter_count, error) != Status::kOk) return nullptr;
   return port;
 }
@@ -115,6 +142,11 @@ Status SocketCanPort::set_filters(const can_filter* filters, size_t count, Error
 }
 
 can::SendResult SocketCanPort::send(const can::Frame& frame, TimeUs deadline_us) {
+  if (!try_reopen()) {
+    ++counters_.errors;
+    last_errno_ = ENODEV;
+    return can::SendResult::kError;
+  }
   const bool fd = can::is_fd(frame);
   if (!frame_is_valid(frame) || (fd && mtu_ != static_cast<int>(CANFD_MTU))) {
     ++counters_.errors;
@@ -139,11 +171,13 @@ can::SendResult SocketCanPort::send(const can::Frame& frame, TimeUs deadline_us)
   if (r == can::SendResult::kError) {
     ++counters_.errors;
     last_errno_ = err;
+    if (err == ENODEV || err == ENXIO) mark_lost();  // the interface is gone; the socket is unbound
   }
   return r;
 }
 
 can::ReceiveResult SocketCanPort::receive(can::Frame& out, TimeUs* timestamp_us) {
+  if (!try_reopen()) return can::ReceiveResult::kError;
   for (;;) {
     can::Frame frame{};
     iovec iov{&frame, sizeof(frame)};
@@ -159,6 +193,7 @@ can::ReceiveResult SocketCanPort::receive(can::Frame& out, TimeUs* timestamp_us)
       if (errno == EINTR) continue;
       last_errno_ = errno;
       ++counters_.errors;
+      if (last_errno_ == ENODEV || last_errno_ == ENXIO) mark_lost();
       return can::ReceiveResult::kError;
     }
     for (cmsghdr* c = CMSG_FIRSTHDR(&msg); c != nullptr; c = CMSG_NXTHDR(&msg, c)) {

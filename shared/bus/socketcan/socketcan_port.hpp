@@ -1,7 +1,13 @@
 // A Linux SocketCAN port: one CAN_RAW socket bound to a named interface, CAN FD frames enabled,
 // kernel acceptance filters, error frames counted, optional own-message echo.
 // On a kernel without CAN, open() fails and says so (this project's dev machines: see docs/buses.md).
+// When the interface disappears (a USB adapter unplugged, a vcan deleted) the kernel unbinds the socket
+// (ENODEV): the port then says so (kError, interface_lost()) and re-opens the interface by name by itself,
+// trying at most every kReopenIntervalUs from inside send()/receive(), counted. An interface that only
+// goes down and up again keeps its socket (one ENETDOWN error, counted). While lost, poll_fd() is -1.
 #pragma once
+
+#include <net/if.h>
 
 #include <cstddef>
 #include <memory>
@@ -32,9 +38,16 @@ class SocketCanPort final : public PollablePort {
   bool interface_is_fd() const { return mtu_ == CANFD_MTU; }
   uint64_t error_frames() const { return error_frames_; }
   int last_errno() const { return last_errno_; }
+  bool interface_lost() const { return lost_; }
+  uint64_t losses() const { return losses_; }   // times the interface went away
+  uint64_t reopens() const { return reopens_; }  // times it was opened again
+
+  static constexpr TimeUs kReopenIntervalUs = 100000;
 
  private:
-  SocketCanPort(int fd, int mtu, const PortOptions& options);
+  SocketCanPort(int fd, int mtu, const char* ifname, const PortOptions& options);
+  void mark_lost();
+  bool try_reopen();  // true when the port is usable (not lost, or re-opened now)
 
   int fd_;
   int mtu_;
@@ -43,6 +56,11 @@ class SocketCanPort final : public PollablePort {
   uint64_t error_frames_ = 0;
   uint32_t kernel_drops_ = 0;  // SO_RXQ_OVFL: frames the kernel dropped because this socket was full
   int last_errno_ = 0;
+  char ifname_[IFNAMSIZ] = {};
+  bool lost_ = false;
+  uint64_t losses_ = 0;
+  uint64_t reopens_ = 0;
+  TimeUs last_attempt_us_ = 0;
 };
 
 }  // namespace muitare::bus
