@@ -14,6 +14,8 @@ if(NOT MUITARE_SAN)
   target_link_libraries(canbridge-vm-peer PRIVATE muitare_bus)
   add_test(NAME vcan_vm_canbridge COMMAND ${CMAKE_SOURCE_DIR}/tools/vcan-vm/canbridge-check ${CMAKE_BINARY_DIR})
   set_tests_properties(vcan_vm_canbridge PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 400 LABELS "tools")
+  add_test(NAME vcan_vm_canbridge_tcp COMMAND ${CMAKE_SOURCE_DIR}/tools/vcan-vm/canbridge-check ${CMAKE_BINARY_DIR} 1000 --tcp)
+  set_tests_properties(vcan_vm_canbridge_tcp PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 400 LABELS "tools")
 endif()
 
 # The HIL run with the agents in the VM on real vcan0 (tools/vcan-vm/hil), short: it checks the

@@ -270,6 +270,17 @@ TEST_F(UdpBridges, KeepSendingWhileThePeerRestarts) {
   expect_both_ways();
 }
 
+TEST_F(UdpBridges, CarryOnWhenABusProcessRestarts) {
+  expect_both_ways();
+  bus_b_->signal(SIGKILL);
+  bus_b_->wait(5000);
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));  // the bridge notices, keeps running
+  EXPECT_EQ(bridge_b_->wait(0), -1) << bridge_b_->err();
+  bus_b_ = start_bus(b_);
+  ASSERT_TRUE(wait_bus_sockets(b_, 2, 5000));  // the bridge's port rejoined by itself
+  expect_both_ways();
+}
+
 TEST_F(UdpBridges, BoundedQueueDropsAndCountsWhatDoesNotFit) {
   // A 1 s batching timeout holds frames in the bus->network queue of 16: the rest are dropped.
   bridge_a_->signal(SIGTERM);
