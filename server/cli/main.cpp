@@ -5,8 +5,8 @@
 //
 // The same Server the simulation runs step in-process, here stepped in real time: it wakes for every
 // frame (at the latest every millisecond). Agents may be up before it (they join on their next
-// heartbeat), a restarted agent is a new session (new segment), a userspace bus that restarts is
-// rejoined (counted, logged). On SIGINT/SIGTERM or after --duration-s it writes the run report (the
+// heartbeat), a restarted agent is a new session (new segment), a userspace bus that restarts or a
+// SocketCAN interface that is re-created is rejoined (counted, logged). On SIGINT/SIGTERM or after --duration-s it writes the run report (the
 // same files as a simulation run) and exits 0; 1 when the report could not be written, 2 on bad usage.
 #include <sys/stat.h>
 #include <unistd.h>
@@ -26,6 +26,7 @@
 #include "server/cli/process_report.hpp"
 #include "server/cli/server_options.hpp"
 #include "shared/bus/open_port.hpp"
+#include "shared/bus/socketcan/socketcan_port.hpp"
 #include "shared/bus/userspace/userspace_port.hpp"
 
 namespace {
@@ -60,6 +61,9 @@ void log_line(const std::string& s, bool progress_shown) {
 struct OpenedPort {
   std::unique_ptr<bus::PollablePort> port;
   bus::UserspaceBusPort* userspace = nullptr;  // set for bus:NAME (reconnect counters)
+  bus::SocketCanPort* socketcan = nullptr;     // set for socketcan:IF (re-open counters)
+  uint64_t losses() const { return userspace ? userspace->disconnects() : socketcan ? socketcan->losses() : 0; }
+  uint64_t rejoins() const { return userspace ? userspace->reconnects() : socketcan ? socketcan->reopens() : 0; }
 };
 OpenedPort open_bus(const std::string& address, double wait_s) {
   bus::BusAddress parsed;
@@ -75,6 +79,10 @@ OpenedPort open_bus(const std::string& address, double wait_s) {
     if (parsed.kind == bus::BusKind::kUserspace) {
       auto p = bus::UserspaceBusPort::open(parsed.name, bus::PortOptions{}, &err);
       out.userspace = p.get();
+      out.port = std::move(p);
+    } else if (parsed.kind == bus::BusKind::kSocketCan) {
+      auto p = bus::SocketCanPort::open(parsed.name, bus::PortOptions{}, &err);
+      out.socketcan = p.get();
       out.port = std::move(p);
     } else {
       out.port = bus::open_os_port(parsed, bus::PortOptions{}, &err);
@@ -169,15 +177,13 @@ int main(int argc, char** argv) {
                      "'s sub-map at " + std::to_string(static_cast<int>(m.time_s)) + " s",
                  progress);
       }
-      if (bus_port.userspace != nullptr) {
-        if (bus_port.userspace->disconnects() != disconnects) {
-          disconnects = bus_port.userspace->disconnects();
-          log_line("bus " + opt.bus + " went away; rejoining (disconnect " + std::to_string(disconnects) + ")", progress);
-        }
-        if (bus_port.userspace->reconnects() != reconnects) {
-          reconnects = bus_port.userspace->reconnects();
-          log_line("bus " + opt.bus + " rejoined (reconnect " + std::to_string(reconnects) + ")", progress);
-        }
+      if (bus_port.losses() != disconnects) {
+        disconnects = bus_port.losses();
+        log_line("bus " + opt.bus + " went away; rejoining (disconnect " + std::to_string(disconnects) + ")", progress);
+      }
+      if (bus_port.rejoins() != reconnects) {
+        reconnects = bus_port.rejoins();
+        log_line("bus " + opt.bus + " rejoined (reconnect " + std::to_string(reconnects) + ")", progress);
       }
     }
     if (t >= next_sample_s) {
@@ -208,8 +214,8 @@ int main(int argc, char** argv) {
   if (progress) std::fprintf(stderr, "\n");
   info.duration_s = t;
   info.end_reason = end_reason;
-  info.bus_events = {{"disconnects", bus_port.userspace != nullptr ? bus_port.userspace->disconnects() : 0},
-                     {"reconnects", bus_port.userspace != nullptr ? bus_port.userspace->reconnects() : 0},
+  info.bus_events = {{"disconnects", bus_port.losses()},
+                     {"reconnects", bus_port.rejoins()},
                      {"port_errors", bus_port.port->counters().errors},
                      {"tx_overflows", bus_port.port->counters().tx_overflows}};
 
