@@ -51,20 +51,23 @@ struct HilRun::Impl {
   std::unique_ptr<DriveBus> drives;
   std::unique_ptr<GroundTruthLog> truth;
 
+  // Routes bus frames as they come until the next step is due.
   void read_bus_until(TimeUs due_mono_us, TimeUs sim_now_us) {
     for (;;) {
-      drives->poll(sim_now_us, config.max_frames_per_read);
+      const size_t n = drives->poll(sim_now_us, config.max_frames_per_read);
       const TimeUs now = bus::monotonic_now_us();
       if (now >= due_mono_us) return;
+      // A full read may leave frames in the port's read-ahead, which poll() on the descriptor does not see.
+      if (n == config.max_frames_per_read) continue;
       const TimeUs wait = due_mono_us - now;
-      pollfd p{port->poll_fd(), POLLIN, 0};
       const timespec ts{static_cast<time_t>(wait / 1000000u), static_cast<long>((wait % 1000000u) * 1000u)};
+      pollfd p{port->poll_fd(), POLLIN, 0};
       const int r = ::ppoll(&p, 1, &ts, nullptr);
       if (r < 0 && errno == EINTR) return;  // a signal: let the loop look at the stop flag
-      if (r < 0) {
-        // The descriptor failed (the bus went away): keep time without it; the port counts errors.
-        const timespec rest{static_cast<time_t>(wait / 1000000u), static_cast<long>((wait % 1000000u) * 1000u)};
-        ::nanosleep(&rest, nullptr);
+      if (r < 0 || (r > 0 && n == 0 && (p.revents & (POLLERR | POLLHUP | POLLNVAL)) != 0)) {
+        // The descriptor failed (the bus went away; the port counts it and may rejoin): keep time
+        // without spinning on it.
+        ::nanosleep(&ts, nullptr);
         return;
       }
     }

@@ -248,6 +248,44 @@ TEST_F(HilProcess, DrivesOnCommandPublishesOdometryAndLidarAndStopsCleanly) {
   std::remove(png.c_str());
 }
 
+// The bus process dies and comes back (same name): the simulator keeps time, its port rejoins, and
+// the drive answers a new agent's commands again.
+TEST_F(HilProcess, SurvivesABusRestart) {
+  Child sim({tool("muitare-sim"), "hil", "rooms", "--bus", "bus:" + bus_name_, "--agents", "1", "--lidar-port-base",
+             "0", "--progress", "off"},
+            "hil-restart-sim");
+  ASSERT_TRUE(sim.started());
+  auto heard_drive = [&](int timeout_ms) {
+    bus::ErrorText err;
+    auto agent = bus::open_os_port("bus:" + bus_name_, bus::PortOptions{}, &err);
+    if (!agent) return false;
+    const TimeUs end = bus::monotonic_now_us() + static_cast<TimeUs>(timeout_ms) * 1000u;
+    can::Frame f;
+    while (bus::monotonic_now_us() < end) {
+      protocol::VelocityCommand m;
+      m.forward_mps = 0.2f;
+      m.timeout_ms = 100;
+      agent->send(protocol::encode(m, 1, protocol::drive_node_of(1)), 0);
+      agent->wait_readable(20);
+      while (agent->receive(f, nullptr) == can::ReceiveResult::kFrame) {
+        protocol::DriveStatus s;
+        if (protocol::decode(f, s) == Status::kOk && s.state == protocol::DriveState::kRunning) return true;
+      }
+    }
+    return false;
+  };
+  ASSERT_TRUE(heard_drive(20000)) << sim.err();
+  bus_->signal(SIGKILL);
+  bus_->wait(3000);
+  std::this_thread::sleep_for(std::chrono::milliseconds(700));
+  bus_ = std::make_unique<Child>(std::vector<std::string>{tool("muitare-canbus"), bus_name_}, bus_name_ + "-2");
+  ASSERT_TRUE(muitare::testing::wait_bus_sockets(bus_name_, 1));
+  EXPECT_TRUE(heard_drive(10000)) << "the drive did not answer after the bus restart; sim stderr:\n" << sim.err();
+  sim.signal(SIGTERM);
+  EXPECT_EQ(sim.wait(15000), 0) << sim.err();
+  EXPECT_GT(counter(sim.out(), "commands"), 0u) << sim.out();
+}
+
 TEST(HilFlags, BadFlagsAreUsageErrors) {
   const std::string sim = tool("muitare-sim");
   std::string out, err;
