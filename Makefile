@@ -8,6 +8,7 @@
 #   make mcu        Cortex-M4 build of the firmware, run under QEMU on golden vectors
 #   make fuzz [FUZZ_SECONDS=n] run the libFuzzer targets for a bounded time
 #   make hil        hardware-in-loop: server, agents and simulator as processes on a CAN bus
+#   make hil-vm     the same with the agents inside the QEMU VM on real vcan0, joined by muitare-canbridge
 #   make budget [BUDGET_ARGS=...]       timing budgets (budgets.yaml): measured vs budget, one table
 #   make experiments [EXPERIMENTS_ARGS=...]  the paper's comparison matrix -> docs/results.md tables
 #   make clean
@@ -28,7 +29,7 @@ CTEST_ARGS ?=
 BUDGET_ARGS ?=
 EXPERIMENTS_ARGS ?=
 
-.PHONY: all setup configure test bench run fuzz clean hil mcu budget vcan-vm experiments
+.PHONY: all setup configure test bench run fuzz clean hil hil-vm mcu budget vcan-vm experiments
 
 all: configure
 	cmake --build $(BUILD) -j $(JOBS)
@@ -59,6 +60,9 @@ vcan-vm: setup all
 
 hil: setup all
 	@tools/hil/run $(BUILD)
+
+hil-vm: setup all
+	@tools/vcan-vm/hil $(BUILD)
 
 budget: all
 	@tools/budget/run $(BUILD) $(BUDGET_ARGS)
