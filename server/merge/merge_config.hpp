@@ -81,6 +81,10 @@ struct MergeConfig {
   double icp_min_inlier_ratio = 0.5;   // below this the transform estimate is not trusted (candidate rejected)
   int icp_max_keyframes = 8;           // keyframes of each side accumulated into the ICP clouds
   double icp_voxel_m = 0.3;            // downsampling of the accumulated clouds before ICP
+  // Points farther than this from their own sensor are left out of the ICP clouds: far returns are sparse
+  // and mostly seen from one side only, so they only lower the inlier ratio of a true overlap (the
+  // simulated lidar reaches 100 m; the descriptor itself stops at 30 m).
+  double icp_max_point_range_m = 25.0;
 
   // --- Active verification (Alg. 2).
   double overlap_reached_radius_m = 2.0;   // BackToOverlap ends when the agent is this close to the overlap

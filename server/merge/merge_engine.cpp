@@ -352,15 +352,20 @@ struct MergeEngine::Impl {
     const size_t take = std::min(n, static_cast<size_t>(std::max(1, cfg.icp_max_keyframes)));
     std::vector<Eigen::Vector3f> src, tgt;
     std::set<size_t> used_a, used_b;
+    const float r2 = static_cast<float>(cfg.icp_max_point_range_m * cfg.icp_max_point_range_m);
     for (size_t k = 0; k < take; ++k) {
       const auto& p = c.pairs[take > 1 ? k * (n - 1) / (take - 1) : n / 2];
       if (used_a.insert(p.query_index).second) {
         const auto& ka = kf(c.a, p.query_index);
-        for (const auto& q : ka.points_S) tgt.push_back((ka.T_A_S * q.cast<double>()).cast<float>());
+        for (const auto& q : ka.points_S) {
+          if (q.squaredNorm() <= r2) tgt.push_back((ka.T_A_S * q.cast<double>()).cast<float>());
+        }
       }
       if (used_b.insert(p.target_index).second) {
         const auto& kb = kf(c.b, p.target_index);
-        for (const auto& q : kb.points_S) src.push_back((kb.T_A_S * q.cast<double>()).cast<float>());
+        for (const auto& q : kb.points_S) {
+          if (q.squaredNorm() <= r2) src.push_back((kb.T_A_S * q.cast<double>()).cast<float>());
+        }
       }
     }
     const std::vector<registration::IcpStage> stages = {{2.0 * cfg.icp_voxel_m, 3.0 * cfg.icp.max_correspondence_m},
