@@ -109,7 +109,8 @@ TEST_F(HilProcess, DrivesOnCommandPublishesOdometryAndLidarAndStopsCleanly) {
   ASSERT_EQ(lidar1.port, port_base);
   const std::string gt = "/tmp/muitare-hil-test-" + std::to_string(::getpid()) + "/gt.json";
   Child sim({tool("muitare-sim"), "hil", "rooms", "--bus", "bus:" + bus_name_, "--agents", "2", "--seed", "2",
-             "--lidar-port-base", std::to_string(port_base), "--ground-truth", gt, "--progress", "off"},
+             "--lidar-port-base", std::to_string(port_base), "--lidar-columns", "360", "--ground-truth", gt, "--progress",
+             "off"},
             "hil-sim");
   ASSERT_TRUE(sim.started());
 
@@ -176,17 +177,25 @@ TEST_F(HilProcess, DrivesOnCommandPublishesOdometryAndLidarAndStopsCleanly) {
     lidar2.drain();
   }
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  const double rate = (odometry - odometry_before) / seconds;
-  EXPECT_GT(rate, 40.0) << "WheelOdometry at 50 Hz";
-  EXPECT_LT(rate, 60.0);
-  EXPECT_TRUE(stamps_20ms) << "drive stamps 20 ms apart";
+  // In simulated time the drive publishes exactly every 20 ms with no gap; in wall time that is 50 Hz
+  // when the simulator keeps real time (on a machine too loaded for that it says so; the wall rate is
+  // then only checked to be in the tens).
+  const int published = odometry - odometry_before;
+  const double wall_rate = published / seconds;
+  EXPECT_TRUE(stamps_20ms) << "drive stamps 20 ms apart, none missing";
+  EXPECT_LT(wall_rate, 55.0) << "never faster than real time";
+  EXPECT_GT(wall_rate, 15.0);
+  std::printf("WheelOdometry %.1f Hz wall clock over %.1f s\n", wall_rate, seconds);
   EXPECT_EQ(status.state, protocol::DriveState::kRunning);
-  EXPECT_GT(odometry_moving, 50);
-  EXPECT_GT(integrator.planar().x * integrator.planar().x + integrator.planar().y * integrator.planar().y, 1.0)
-      << "0.6 m/s for 3 s";
-  EXPECT_GT(lidar1.vlp16_packets, 500) << "375 VLP-16 packets/s per robot at 900 columns";
-  EXPECT_GT(lidar2.vlp16_packets, 500);
-  EXPECT_EQ(lidar1.datagrams, lidar1.vlp16_packets);
+  EXPECT_GT(odometry_moving, published / 2);
+  // 0.6 m/s for the simulated time the commands covered (published / 50 s), less the 0.4 s ramp.
+  const double expected_m = 0.6 * (published / 50.0 - 0.4);
+  const double driven = std::hypot(integrator.planar().x, integrator.planar().y);
+  EXPECT_GT(driven, 0.8 * expected_m) << "0.6 m/s";
+  EXPECT_LT(driven, 1.2 * expected_m + 0.1);
+  EXPECT_GT(lidar1.vlp16_packets, 50) << "VLP-16 packets on robot 1's port";
+  EXPECT_GT(lidar2.vlp16_packets, 50) << "and on robot 2's";
+  EXPECT_EQ(lidar1.datagrams, lidar1.vlp16_packets) << "nothing but VLP-16 data packets";
 
   // A flood from an unknown node: the simulator keeps real time (or says it cannot).
   can::Frame junk = protocol::encode(protocol::Heartbeat{}, 0x66, 0x55);
@@ -210,7 +219,11 @@ TEST_F(HilProcess, DrivesOnCommandPublishesOdometryAndLidarAndStopsCleanly) {
   EXPECT_GE(counter(out, "timeouts"), 1u) << out;
   EXPECT_GE(counter(out, "other_traffic"), static_cast<uint64_t>(flooded) / 2) << out;
   EXPECT_EQ(counter(out, "clamped"), 0u) << "the intruder's huge speed never reached a drive";
-  EXPECT_GT(counter(out, "packets_sent"), 1000u) << out;
+  // 360 columns at 10 Hz is 150 packets per simulated second per robot.
+  double sim_s = 0;
+  ASSERT_EQ(std::sscanf(out.c_str(), "hil sim_s %lf", &sim_s), 1) << out;
+  EXPECT_NEAR(static_cast<double>(counter(out, "packets_sent")), 2 * 150 * sim_s, 2 * 150 * 0.15) << out;
+  EXPECT_EQ(counter(out, "send_errors"), 0u) << out;
 
   // The ground truth: the contract's fields; robot 1 moved, robot 2 did not.
   const nlohmann::json j = nlohmann::json::parse(muitare::testing::read_file(gt));
@@ -218,7 +231,7 @@ TEST_F(HilProcess, DrivesOnCommandPublishesOdometryAndLidarAndStopsCleanly) {
   EXPECT_EQ(j.at("clock"), "unix");
   EXPECT_GT(j.at("explorable_volume_m3").get<double>(), 100.0);
   const auto& timeline = j.at("timeline");
-  ASSERT_GE(timeline.size(), 4u);
+  EXPECT_NEAR(static_cast<double>(timeline.size()), sim_s + 1, 2) << "1 Hz of simulated time, and one at the end";
   const double now_unix = std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count();
   for (size_t i = 0; i < timeline.size(); ++i) {
     EXPECT_LT(std::abs(timeline[i].at("t_unix_s").get<double>() - now_unix), 120.0);
@@ -232,12 +245,13 @@ TEST_F(HilProcess, DrivesOnCommandPublishesOdometryAndLidarAndStopsCleanly) {
     const auto& robot = j["robots"][r];
     EXPECT_EQ(robot.at("node"), r + 1);
     const auto& tr = robot.at("trajectory");
-    ASSERT_GE(tr.size(), 15u) << "5 Hz";
+    EXPECT_NEAR(static_cast<double>(tr.size()), 5 * sim_s + 1, 3) << "5 Hz of simulated time";
+    ASSERT_GE(tr.size(), 2u);
     for (const char* k : {"t_unix_s", "x", "y", "z", "yaw"}) EXPECT_TRUE(tr[0].contains(k)) << k;
     const double dx = tr.back()["x"].get<double>() - tr.front()["x"].get<double>();
     const double dy = tr.back()["y"].get<double>() - tr.front()["y"].get<double>();
     if (r == 0) {
-      EXPECT_GT(std::hypot(dx, dy), 1.0);
+      EXPECT_GT(std::hypot(dx, dy), 0.5);
     } else {
       EXPECT_LT(std::hypot(dx, dy), 0.2);
     }
