@@ -301,10 +301,26 @@ struct MergeEngine::Impl {
            c.contradictions > cfg.max_contradiction_share * (c.contradictions + confirmed);
   }
 
+  // Distinctive pairs of the overlap, judged now, with everything both segments have seen since the pairs
+  // were found (a place the other agent had not reached yet could not count as an alternative then): a
+  // pair is unique when neither keyframe looks like another place (farther than ambiguity_radius_m) of
+  // the other segment.
+  int distinctive_now(const Candidate& c) const {
+    int n = 0;
+    for (const auto& p : c.pairs) {
+      const double alt = std::min(alternative_distance(data.at(c.a).descriptors[p.query_index], c.b, p.target_index),
+                                  alternative_distance(data.at(c.b).descriptors[p.target_index], c.a, p.query_index));
+      if (alt - p.distance >= cfg.ambiguity_margin) ++n;
+      if (n >= cfg.min_distinctive_pairs) break;
+    }
+    return n;
+  }
+
   // Alg. 1's merge condition w >= w_thresh; mui-tare also asks for enough unique (non-aliased) pairs.
   bool merge_ready(const Candidate& c) const {
     if (w_of(c) < cfg.merge_threshold) return false;
-    return cfg.strategy != MergeStrategy::kMuiTare || c.distinctive >= cfg.min_distinctive_pairs;
+    if (cfg.strategy != MergeStrategy::kMuiTare) return true;
+    return c.distinctive >= cfg.min_distinctive_pairs && distinctive_now(c) >= cfg.min_distinctive_pairs;
   }
 
   void try_create_candidate(SegmentId s, SegmentId other, const MatchedSequence& seq) {

@@ -94,3 +94,48 @@ TEST(MergeEngineEndToEnd, TrustRepeatsThenDecides) {
 
 }  // namespace
 }  // namespace muitare::server::merge
+
+namespace muitare::server::merge {
+namespace {
+
+// A long corridor with a pillar every 8 m on both sides: every place looks like the places 8 m away.
+test::Scenario periodic_corridor() {
+  test::Scenario sc;
+  sc.world.add_room(0, 0, 160, 8);
+  for (double x = 8; x < 160; x += 8) {
+    sc.world.add(x - 0.3, 0.2, x + 0.3, 0.8, 3.0);
+    sc.world.add(x - 0.3, 7.2, x + 0.3, 7.8, 3.0);
+  }
+  test::ScriptedAgent a1;
+  a1.id = 1;
+  a1.T_W_A = test::planar(40, 4, 0.0);
+  a1.route_W = {{120, 4}};
+  test::ScriptedAgent a2;
+  a2.id = 2;
+  a2.T_W_A = test::planar(52, 4, 0.0);
+  a2.route_W = {{124, 4}};
+  sc.agents = {a1, a2};
+  sc.duration_s = 150;
+  return sc;
+}
+
+TEST(MergeEngineEndToEnd, MuiTareDoesNotMergeOnMatchesThatAreNotUnique) {
+  MergeConfig cfg;
+  const auto r = test::run(periodic_corridor(), cfg);
+  print(r, "mui-tare periodic corridor");
+  // Every pair matches as well 8 or 16 m further on: w passes the threshold (L grows along the corridor),
+  // but no pair is unique, so the candidate is verified until eq. 3 removes it.
+  EXPECT_FALSE(merged(r));
+  EXPECT_EQ(r.wrong_merges, 0);
+  ASSERT_FALSE(r.candidates.empty());
+  EXPECT_GE(r.candidates[0].w, cfg.merge_threshold);
+  EXPECT_EQ(r.candidates[0].state, CandidateState::kRejected);
+  MergeConfig smmr;
+  smmr.strategy = MergeStrategy::kSmmr;
+  const auto s = test::run(periodic_corridor(), smmr);
+  print(s, "smmr periodic corridor");
+  EXPECT_GE(s.wrong_merges, 1) << "the corridor must fool the aggressive baseline, else it tests nothing";
+}
+
+}  // namespace
+}  // namespace muitare::server::merge
