@@ -18,7 +18,7 @@ def _ratio(cells, world, n, ours, base, key):
     return ma / mb, ma, mb
 
 
-def _ratio_target(cells, worlds, base, limit, paper, level_pct):
+def _ratio_target(cells, worlds, base, limit, paper):
     measured, verdicts = [], []
     for w in worlds:
         for n in (2, 3):
@@ -27,16 +27,16 @@ def _ratio_target(cells, worlds, base, limit, paper, level_pct):
                 measured.append(f"{w} N={n}: {r:.2f}x ({ma:.0f} / {mb:.0f} s)")
                 verdicts.append(r <= limit)
                 continue
-            # Stand-in: the time both took to reach the level (shorter is better, same ratio sense).
-            pr, pa, pb = _ratio(cells, w, n, "mui-tare", base, "time_to_level_s")
+            # Stand-in when no run finished: the explored volume at the end (here larger is better).
             if (w, n, "mui-tare") not in cells:
                 continue
             verdicts.append(None)
-            if pr is not None:
-                measured.append(f"{w} N={n}: no complete exploration; time to {level_pct:g} %: {pr:.2f}x "
-                                f"({pa:.0f} / {pb:.0f} s)")
+            vr, va, vb = _ratio(cells, w, n, "mui-tare", base, "explored_m3")
+            if vr is not None:
+                measured.append(f"{w} N={n}: no complete exploration; explored volume at the end {vr:.2f}x "
+                                f"({va:.0f} / {vb:.0f} m3)")
             else:
-                measured.append(f"{w} N={n}: no complete exploration, {level_pct:g} % not reached by every run")
+                measured.append(f"{w} N={n}: no complete exploration")
     if not verdicts:
         return "not measurable (no N=2/3 cells)", "not measurable"
     if any(v is None for v in verdicts):
@@ -68,10 +68,10 @@ def evaluate(cells, worlds, strategies, level_pct):
         rows.append(("Every strategy explores >= 95 % (N=2, 3)", "no runs with a report", "not measurable"))
     # 2, 3. Exploration time ratios.
     if "mui-tare" in strategies and "mtare" in strategies:
-        text, verdict = _ratio_target(cells, worlds, "mtare", 0.75, "0.66x and 0.51x in the garage", level_pct)
+        text, verdict = _ratio_target(cells, worlds, "mtare", 0.75, "0.66x and 0.51x in the garage")
         rows.append(("mui-tare exploration time <= 0.75x mtare at N=2 and N=3", text, verdict))
     if "mui-tare" in strategies and "trust" in strategies:
-        text, verdict = _ratio_target(cells, worlds, "trust", 0.9, "0.78x at N=2, 0.88x at N=3", level_pct)
+        text, verdict = _ratio_target(cells, worlds, "trust", 0.9, "0.78x at N=2, 0.88x at N=3")
         rows.append(("mui-tare exploration time <= 0.9x trust", text, verdict))
     # 4. Wrong merges.
     def merges_of(strategy, world=None):
@@ -86,11 +86,11 @@ def evaluate(cells, worlds, strategies, level_pct):
     if "mui-tare" in strategies:
         m, wr, runs = merges_of("mui-tare")
         rows.append(("Wrong merges: zero for mui-tare over all seeds", f"{wr} wrong of {m} merges in {runs} runs",
-                     ("met" if wr == 0 else "not met") if runs else "not measurable"))
+                     "not met" if wr > 0 else "met" if m > 0 else "not measurable (no merge happened)"))
     if "smmr" in strategies and "garage" in worlds:
         m, wr, runs = merges_of("smmr", "garage")
         rows.append(("smmr shows some wrong merges in the garage", f"{wr} wrong of {m} merges in {runs} runs",
-                     ("met" if wr > 0 else "not met") if runs else "not measurable"))
+                     "met" if wr > 0 else "not met" if m > 0 else "not measurable (no merge happened)"))
     # 5. Bandwidth.
     bw = [v for c in cells.values() for v in c.values("bandwidth_max_kBps") if v is not None]
     if bw:

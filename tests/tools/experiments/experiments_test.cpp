@@ -188,6 +188,8 @@ TEST(Experiments, ResumesWithoutRunningFinishedRunsAgain) {
   EXPECT_NE(err.find("4 already done, 0 to run"), std::string::npos) << err;
   const std::string md = read_file((out / "results.md").string());
   EXPECT_NE(md.find("| campus | 2 | mui-tare | 1/0/0/0 | 50.0 ± 0.0 |"), std::string::npos) << md;
+  EXPECT_NE(md.find("Runs made by: `"), std::string::npos) << md;
+  EXPECT_NE(read_file((out / "matrix.json").string()).find("\"runs_from\": ["), std::string::npos);
   // Resuming with another time cap would mix runs of two settings: refused.
   std::vector<std::string> other = argv;
   other[other.size() - 3] = "90";
