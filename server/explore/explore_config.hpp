@@ -15,7 +15,10 @@ enum class CompletionBehaviour {
 
 struct ExploreConfig {
   // --- World model -------------------------------------------------------------------------------------
-  double voxel_size_m = 1.0;       // surface voxels (coverage) and ground columns (traversability), xy edge
+  double voxel_size_m = 1.0;       // surface voxels (coverage) and the occlusion grid, edge
+  // Ground columns (traversability), xy edge. Finer than the surface voxels: with 1 m columns a 0.2 m wall
+  // on a column boundary blocks two rows of columns and a 1.8 m door often keeps no free column.
+  double column_size_m = 0.5;
   double ground_bin_m = 0.2;       // vertical resolution of the per-column height bins
   double max_point_range_m = 40;   // scan points farther than this from the sensor are ignored (sparse, noisy)
   double min_point_range_m = 0.5;  // closer ones too (the robot's own body)
@@ -24,6 +27,10 @@ struct ExploreConfig {
   // ground under the sensor, in a disc of this radius, is taken as observed (a column that shows an obstacle
   // above it still is not traversable).
   double footprint_fill_radius_m = 3.0;
+
+  // Turn the planner's grid about z to the dominant wall direction of the first scan (1 m columns then
+  // keep 1.8 m doors open in walls at any angle to M; see world/grid_alignment.hpp).
+  bool align_grid_to_walls = true;
 
   // --- Traversability (ground robot, multi-level) --------------------------------------------------------
   double max_step_m = 0.35;           // height change allowed between neighbouring ground columns
@@ -56,7 +63,7 @@ struct ExploreConfig {
   int max_viewpoints = 12;              // at most this many viewpoints per local path
 
   // --- Roadmap and global planner ------------------------------------------------------------------------
-  int roadmap_block_cells = 4;        // roadmap nodes: one per connected ground patch of 4 x 4 columns
+  double roadmap_block_m = 6;         // roadmap nodes: one per connected ground patch of 6 m x 6 m
   double cell_anchor_radius_m = 8;    // a cell without reachable ground is reached via a roadmap node this close
   int global_time_limit_ms = 5;       // routing solver time limit per call
   int global_max_iterations = 0;      // > 0: the solver also stops after this many iterations (reproducible)

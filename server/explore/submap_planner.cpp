@@ -7,6 +7,7 @@
 #include "server/explore/global/global_planner.hpp"
 #include "server/explore/graph/nav_graph.hpp"
 #include "server/explore/local/local_planner.hpp"
+#include "server/explore/world/grid_alignment.hpp"
 #include "server/explore/world/world_model.hpp"
 
 namespace muitare::explore {
@@ -19,6 +20,10 @@ double ms_since(std::chrono::steady_clock::time_point t0) {
 constexpr double kGroundBelowPose = 2.5;
 constexpr double kGroundAbovePose = 0.5;
 constexpr int kGroundSearchCells = 2;
+// An agent this close to the approach node of a cell without reachable ground counts as arrived there.
+constexpr float kFarAnchorArrivalM = 3.0f;
+// A teammate's body reaches this far below its pose (the pose may be its base or its sensor).
+constexpr float kTeammateBelowPoseM = 0.6f;
 }  // namespace
 
 const char* to_string(AgentStatus s) {
@@ -42,15 +47,32 @@ SubmapPlanner::~SubmapPlanner() = default;
 SubmapPlanner::SubmapPlanner(SubmapPlanner&&) noexcept = default;
 SubmapPlanner& SubmapPlanner::operator=(SubmapPlanner&&) noexcept = default;
 
-void SubmapPlanner::add_scan(AgentId, const Eigen::Isometry3d& T_M_S, std::span<const Eigen::Vector3f> points_S) {
-  dropped_points_ += world_->add_scan(T_M_S, points_S);
+void SubmapPlanner::add_scan(AgentId agent, const Eigen::Isometry3d& T_M_S, std::span<const Eigen::Vector3f> points_S) {
+  std::vector<Eigen::Vector3f> others;  // the team's other robots, at their latest poses
+  for (const auto& [id, st] : agents_) {
+    if (id != agent && st.has_pose && st.position_M.allFinite())
+      others.push_back(st.position_M.cast<float>() - Eigen::Vector3f(0, 0, kTeammateBelowPoseM));
+  }
+  world_->set_exclusions(std::move(others));
+  if (!grid_fixed_ && config_.align_grid_to_walls) {
+    if (const auto yaw = dominant_wall_yaw(T_M_S, points_S)) {
+      R_G_M_ = Eigen::AngleAxisd(-*yaw, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+      grid_fixed_ = true;
+    }
+  }
+  Eigen::Isometry3d T_G_S = T_M_S;
+  T_G_S.linear() = R_G_M_ * T_M_S.linear();
+  T_G_S.translation() = R_G_M_ * T_M_S.translation();
+  dropped_points_ += world_->add_scan(T_G_S, points_S);
 }
 
 void SubmapPlanner::set_agent_pose(AgentId agent, const Eigen::Isometry3d& T_M_A) {
   set_agent_position(agent, T_M_A.translation());
 }
 
-void SubmapPlanner::set_agent_position(AgentId agent, const Eigen::Vector3d& p_M) {
+void SubmapPlanner::set_agent_position(AgentId agent, const Eigen::Vector3d& position_M) {
+  // Before the first scan fixes the grid, G = M; a start given then stays where it was said to be.
+  const Eigen::Vector3d p_M = to_G(position_M);
   AgentState& a = agents_[agent];
   if (!a.has_pose && p_M.allFinite()) a.start_M = p_M;
   a.has_pose = a.has_pose || p_M.allFinite();
@@ -70,7 +92,7 @@ size_t SubmapPlanner::scan_points_dropped() const { return dropped_points_; }
 
 SubmapPlanner::CellStatus SubmapPlanner::cell_status(const Eigen::Vector3d& p_M) {
   world_->update();
-  auto it = world_->cells().find(world_->cell_key(p_M));
+  auto it = world_->cells().find(world_->cell_key(to_G(p_M)));
   if (it == world_->cells().end()) return CellStatus::kUnexplored;
   switch (cell_state(it->second, config_)) {
     case CellState::kUnexplored: return CellStatus::kUnexplored;
@@ -88,8 +110,8 @@ PathResult SubmapPlanner::plan_path(const Eigen::Vector3d& from_M, const Eigen::
   }
   world_->update();
   const NavGraph nav = build_nav_graph(*world_);
-  const int s = nav.find_node(from_M, kGroundBelowPose, kGroundAbovePose, kGroundSearchCells);
-  const int t = nav.find_node(to_M, kGroundBelowPose, kGroundAbovePose, kGroundSearchCells);
+  const int s = nav.find_node(to_G(from_M), kGroundBelowPose, kGroundAbovePose, kGroundSearchCells);
+  const int t = nav.find_node(to_G(to_M), kGroundBelowPose, kGroundAbovePose, kGroundSearchCells);
   if (s < 0 || t < 0) {
     r.message = s < 0 ? "no traversable ground near the start" : "no traversable ground near the goal";
     return r;
@@ -102,7 +124,7 @@ PathResult SubmapPlanner::plan_path(const Eigen::Vector3d& from_M, const Eigen::
   }
   r.found = true;
   r.length_m = len;
-  for (int v : nodes) r.path_M.push_back(nav.graph.pos[v].cast<double>());
+  for (int v : nodes) r.path_M.push_back(this->to_M(nav.graph.pos[v].cast<double>()));
   return r;
 }
 
@@ -113,7 +135,7 @@ PlanResult SubmapPlanner::plan(double now_s, std::span<const AgentId> agent_ids,
   const auto t_world = std::chrono::steady_clock::now();
   world_->update();
   const NavGraph nav = build_nav_graph(*world_);
-  const Roadmap roadmap = build_roadmap(nav, config_.roadmap_block_cells);
+  const Roadmap roadmap = build_roadmap(nav, std::max(1, static_cast<int>(std::lround(config_.roadmap_block_m / config_.column_size_m))));
   result.world_ms = ms_since(t_world);
 
   for (const auto& [key, counts] : world_->cells()) {
@@ -220,6 +242,16 @@ PlanResult SubmapPlanner::plan(double now_s, std::span<const AgentId> agent_ids,
     ap.status = busy ? AgentStatus::kExploring : AgentStatus::kWaiting;
     if (!busy) ap.path_M.clear(), ap.local_waypoints = 0;
   }
+  // A cell approached from afar (no reachable ground near it) is exhausted once an agent stands at its
+  // approach node and its local planner finds nothing coverable around it (no frontier that could lead
+  // nearer, nothing in view): nearer than that no agent can get with what the map shows.
+  for (size_t f = 0; f < gplan.far_cells.size(); ++f) {
+    const Eigen::Vector3f anchor = nav.graph.pos[gplan.far_anchor_nodes[f]];
+    for (size_t a = 0; a < active.size(); ++a) {
+      if ((nav.graph.pos[agent_node[active[a]]] - anchor).norm() > kFarAnchorArrivalM) continue;
+      if (lplans[a].coverable == 0) world_->mark_exhausted(gplan.far_cells[f]);
+    }
+  }
   for (const LocalPlan& lp : lplans) {
     for (uint64_t c : lp.exhausted_cells) world_->mark_exhausted(c);
     for (uint32_t v : lp.give_up_voxels) world_->give_up_voxel(v);
@@ -251,6 +283,8 @@ PlanResult SubmapPlanner::plan(double now_s, std::span<const AgentId> agent_ids,
       ap.status = AgentStatus::kReturning;
     }
   }
+  for (AgentPlan& ap : result.agents)
+    for (Eigen::Vector3d& p : ap.path_M) p = to_M(p);  // G -> M
   return result;
 }
 

@@ -61,13 +61,20 @@ class SubmapPlanner {
  private:
   struct AgentState {
     bool has_pose = false;
-    Eigen::Vector3d position_M = Eigen::Vector3d::Zero();
-    Eigen::Vector3d start_M = Eigen::Vector3d::Zero();
+    Eigen::Vector3d position_M = Eigen::Vector3d::Zero();  // in G (see to_G)
+    Eigen::Vector3d start_M = Eigen::Vector3d::Zero();     // in G
     bool returned = false;
     bool has_committed = false;                       // its next viewpoint, kept across replans
     Eigen::Vector3f committed = Eigen::Vector3f::Zero();
   };
+  // The planner works in a grid frame G: M turned about z so that the walls of the first scan run along
+  // the grid axes (world/grid_alignment.hpp). Everything inside is in G; the interface speaks M.
+  Eigen::Vector3d to_G(const Eigen::Vector3d& p_M) const { return R_G_M_ * p_M; }
+  Eigen::Vector3d to_M(const Eigen::Vector3d& p_G) const { return R_G_M_.transpose() * p_G; }
+
   ExploreConfig config_;
+  bool grid_fixed_ = false;
+  Eigen::Matrix3d R_G_M_ = Eigen::Matrix3d::Identity();
   std::unique_ptr<WorldModel> world_;
   std::map<AgentId, AgentState> agents_;
   double last_plan_s_ = -1e300;

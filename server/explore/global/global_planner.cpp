@@ -21,6 +21,8 @@ constexpr double kUnreachableCost = 1e6;  // finite: the solver rejects infiniti
 // it near-equal solutions alternate between replans and the agents turn back and forth.
 constexpr double kKeepPreviousFactor = 1.15;
 constexpr double kKeepPreviousSlackM = 5.0;
+// A metre of height difference counts as this many horizontal metres when a cell is approached from afar.
+constexpr double kFarAnchorHeightWeight = 3.0;
 }
 
 GlobalPlan GlobalPlanner::plan(const WorldModel& world, const NavGraph& nav, const Roadmap& rm,
@@ -49,8 +51,11 @@ GlobalPlan GlobalPlanner::plan(const WorldModel& world, const NavGraph& nav, con
   }
   // Roadmap nodes per cell.
   std::unordered_map<uint64_t, std::vector<int>> nodes_in_cell;
+  std::vector<int> reachable_nodes;
   for (int v = 0; v < road.size(); ++v) {
-    if (reachable[v]) nodes_in_cell[world.cell_key(road.pos[v].cast<double>())].push_back(v);
+    if (!reachable[v]) continue;
+    nodes_in_cell[world.cell_key(road.pos[v].cast<double>())].push_back(v);
+    reachable_nodes.push_back(v);
   }
   // Exploring cells, in key order (deterministic), with their anchors.
   std::vector<uint64_t> keys;
@@ -103,6 +108,24 @@ GlobalPlan GlobalPlanner::plan(const WorldModel& world, const NavGraph& nav, con
             if (it != nodes_in_cell.end()) consider(it->second, false);
           }
     }
+    bool far = false;
+    if (best < 0) {
+      // No reachable ground in or beside the cell (yet): approach it at the reachable roadmap node nearest to
+      // it (height weighted, so the same floor is preferred). The ground towards it is often only unobserved
+      // (lidar rings far apart), and once an agent stands at that node with nothing coverable in the cell,
+      // the caller marks it exhausted; ignoring such cells would declare completion with space unseen.
+      double best_far = 1e300;
+      for (int v : reachable_nodes) {
+        const Eigen::Vector3d p = road.pos[v].cast<double>();
+        const double dz = kFarAnchorHeightWeight * (p.z() - center.z());
+        const double d2 = (p.head<2>() - center.head<2>()).squaredNorm() + dz * dz;
+        if (d2 < best_far) {
+          best_far = d2;
+          best = v;
+        }
+      }
+      far = best >= 0;
+    }
     if (best < 0) {
       ++out.unreachable_cells;
       out.unassigned_cells.push_back(key);
@@ -110,6 +133,10 @@ GlobalPlan GlobalPlanner::plan(const WorldModel& world, const NavGraph& nav, con
     }
     cells.push_back(key);
     anchor.push_back(best);
+    if (far) {
+      out.far_cells.push_back(key);
+      out.far_anchor_nodes.push_back(rm.fine_rep[best]);
+    }
   }
   const int C = static_cast<int>(cells.size());
   out.routed_cells = C;

@@ -34,7 +34,12 @@ struct GlobalPlan {
   int routed_cells = 0;       // exploring cells handed to the routing
   std::vector<uint64_t> unassigned_cells;  // exploring cells not given to any agent (sorted)
   int local_cells = 0;        // exploring cells left to the local planners (inside a horizon)
-  int unreachable_cells = 0;  // exploring cells no agent can reach
+  int unreachable_cells = 0;  // exploring cells no agent can reach (no reachable roadmap node at all)
+  // Routed cells without reachable ground in or beside them, approached at the nearest reachable node
+  // (far_anchor_nodes, traversability node ids, same order); the caller exhausts one once an agent stands
+  // there and still cannot cover anything in it.
+  std::vector<uint64_t> far_cells;
+  std::vector<int> far_anchor_nodes;
   std::string message;
 };
 

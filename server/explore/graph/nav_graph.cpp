@@ -8,6 +8,7 @@ namespace muitare::explore {
 
 namespace {
 uint64_t column_key(int ix, int iy) { return pack_key({ix, iy, 0}); }
+constexpr double kBridgeGapM = 1.0;
 
 int floor_div(int a, int b) { return a >= 0 ? a / b : -((-a + b - 1) / b); }
 
@@ -32,8 +33,10 @@ int level_near(const NavGraph& nav, const WorldModel& world, int ix, int iy, flo
 NavGraph build_nav_graph(const WorldModel& world) {
   const ExploreConfig& cfg = world.config();
   NavGraph nav;
-  nav.res = cfg.voxel_size_m;
-  const double res = cfg.voxel_size_m;
+  nav.res = cfg.column_size_m;
+  const double res = cfg.column_size_m;
+  // Lidar ring gaps on the ground: up to this many never-observed columns in a row are bridged.
+  const int max_gap = std::max(1, static_cast<int>(std::lround(kBridgeGapM / res)));
   // Nodes, in a deterministic order (sorted column keys) so that ids and results do not depend on hashing.
   std::vector<uint64_t> keys;
   keys.reserve(world.columns().size());
@@ -80,11 +83,13 @@ NavGraph build_nav_graph(const WorldModel& world) {
               level_near(nav, world, nav.ix[u], nav.iy[u] + dy, z, max_dz) < 0)
             v = -1;
         }
-        if (v < 0 && (dx == 0 || dy == 0) &&
-            !WorldModel::observed_near(world.column(nav.ix[u] + dx, nav.iy[u] + dy), z, 1.5f, clear)) {
-          // A ring gap: bridge one never-observed column.
-          len = 2 * dist;
-          v = level_near(nav, world, nav.ix[u] + 2 * dx, nav.iy[u] + 2 * dy, z, std::max(step, slope * len));
+        for (int gap = 1; v < 0 && (dx == 0 || dy == 0) && gap <= max_gap; ++gap) {
+          // A ring gap: bridge never-observed columns.
+          if (WorldModel::observed_near(world.column(nav.ix[u] + gap * dx, nav.iy[u] + gap * dy), z, 1.5f, clear))
+            break;
+          len = (gap + 1) * dist;
+          v = level_near(nav, world, nav.ix[u] + (gap + 1) * dx, nav.iy[u] + (gap + 1) * dy, z,
+                         std::max(step, slope * len));
         }
         if (v < 0) continue;
         const float dz = nav.graph.pos[v].z() - z;

@@ -140,7 +140,13 @@ LocalPlan LocalPlanner::plan(const WorldModel& world, const NavGraph& nav, const
   // Cells wholly in the horizon (in xy, and at the agent's level) with nothing coverable are exhausted.
   {
     std::unordered_map<uint64_t, char> cell_has_coverable;
-    for (size_t t = 0; t < targets.size(); ++t) cell_has_coverable[targets[t].cell] |= coverable[t];
+    for (size_t t = 0; t < targets.size(); ++t) {
+      cell_has_coverable[targets[t].cell] |= coverable[t];
+      if (coverable[t]) out.coverable_cells.push_back(targets[t].cell);
+    }
+    std::sort(out.coverable_cells.begin(), out.coverable_cells.end());
+    out.coverable_cells.erase(std::unique(out.coverable_cells.begin(), out.coverable_cells.end()),
+                              out.coverable_cells.end());
     for (const auto& [key, counts] : world.cells()) {
       if (counts.exhausted) continue;
       const Index3 ci = unpack_key(key);

@@ -37,6 +37,7 @@ struct LocalPlan {
   int covered_weight = 0;        // weight the chosen viewpoints see
   std::vector<uint64_t> exhausted_cells;  // cells inside the horizon with nothing coverable left
   std::vector<uint32_t> coverable_voxels; // surface voxel ids some worthwhile candidate sees (sorted)
+  std::vector<uint64_t> coverable_cells;  // cells holding a target some worthwhile candidate sees (sorted)
   // Targets the agent's own position sees by the model yet are uncovered: to give up (WorldModel::give_up_*).
   std::vector<uint32_t> give_up_voxels;
   std::vector<uint64_t> give_up_frontiers;

@@ -1,16 +1,39 @@
 #include "server/explore/world/world_model.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 
 namespace muitare::explore {
 
 namespace {
 uint64_t column_key(int ix, int iy) { return pack_key({ix, iy, 0}); }
-constexpr int kMinGroundNeighbours = 4;
+// A frontier is at the rim of a ground patch: at least this many of the 8 neighbouring columns are ground
+// at about its height (a corridor seen at an angle leaves strips only two columns wide, so not more).
+constexpr int kMinGroundNeighbours = 2;
+// Sensor height estimate (add_scan): 5 cm bins of the height drop, at least this many points in the mode.
+constexpr float kHeightHistogramBinM = 0.05f;
+constexpr int kMinHeightSamples = 20;
+constexpr float kMinSensorHeightM = 0.2f;
+// Team robots seen in a scan are not map: points in a cylinder of this radius and height above their ground.
+constexpr float kExclusionRadiusM = 1.0f;
+constexpr float kExclusionHeightM = 1.2f;
+// Points this far (and up to 1.5 m) below a ground level in its own column make it the top of a structure.
+constexpr float kStructureGapM = 0.3f;
+// How far into never-observed columns a frontier looks (see recompute_flags).
+constexpr double kFrontierDepthM = 2.0;
 }  // namespace
 
-WorldModel::WorldModel(const ExploreConfig& config) : config_(config) {
+bool WorldModel::excluded(const Eigen::Vector3f& p) const {
+  for (const Eigen::Vector3f& c : exclusion_centres_) {
+    if ((p.head<2>() - c.head<2>()).squaredNorm() <= kExclusionRadiusM * kExclusionRadiusM && p.z() >= c.z() - 0.1f &&
+        p.z() <= c.z() + kExclusionHeightM)
+      return true;
+  }
+  return false;
+}
+
+WorldModel::WorldModel(const ExploreConfig& config) : config_(config), sensor_height_m_(config.sensor_height_m) {
   columns_.reserve(1 << 14);
   voxel_index_.reserve(1 << 14);
 }
@@ -21,8 +44,11 @@ size_t WorldModel::add_scan(const Eigen::Isometry3d& T_M_S, std::span<const Eige
   const Eigen::Vector3f origin = T.translation();
   const float rmin = static_cast<float>(config_.min_point_range_m);
   const float rmax = static_cast<float>(config_.max_point_range_m);
-  const double res = config_.voxel_size_m;
+  const double res = config_.column_size_m;
   size_t dropped = 0;
+  // Height of the sensor above the ground it stands on, measured from this scan: the most common height
+  // drop to the points 1.5-8 m around it (flat ground is one height; walls and boxes spread over many).
+  std::array<int, kHeightHistogramBins> height_histogram{};
   for (const Eigen::Vector3f& pS : points_S) {
     if (!pS.allFinite()) {
       ++dropped;
@@ -40,11 +66,25 @@ size_t WorldModel::add_scan(const Eigen::Isometry3d& T_M_S, std::span<const Eige
       ++dropped;
       continue;
     }
+    if (excluded(p)) {
+      ++dropped;
+      continue;
+    }
     insert_ground_point(ix, iy, p.z());
     insert_surface_point(p, range);
+    const float dxy2 = (p.head<2>() - origin.head<2>()).squaredNorm();
+    const int hb = static_cast<int>(std::floor((origin.z() - p.z()) / kHeightHistogramBinM));
+    if (dxy2 >= 1.5f * 1.5f && dxy2 <= 8.0f * 8.0f && hb >= 0 && hb < kHeightHistogramBins) ++height_histogram[hb];
+  }
+  const int mode = static_cast<int>(std::max_element(height_histogram.begin(), height_histogram.end()) -
+                                    height_histogram.begin());
+  if (height_histogram[mode] >= kMinHeightSamples && (mode + 0.5f) * kHeightHistogramBinM >= kMinSensorHeightM) {
+    const double h = (mode + 0.5) * kHeightHistogramBinM;
+    sensor_height_m_ = measured_scans_ == 0 ? h : 0.9 * sensor_height_m_ + 0.1 * h;
+    ++measured_scans_;
   }
   // The blind zone under the sensor: assumed ground at the sensor's foot (see footprint_fill_radius_m).
-  const float zg = origin.z() - static_cast<float>(config_.sensor_height_m);
+  const float zg = origin.z() - static_cast<float>(sensor_height_m_);
   const double r = config_.footprint_fill_radius_m;
   int cx = 0, cy = 0;
   if (r > 0 && grid_index(origin.x(), res, &cx) && grid_index(origin.y(), res, &cy)) {
@@ -151,7 +191,9 @@ bool WorldModel::observed_near(const Column* c, float z, float below, float abov
 void WorldModel::recompute_flags(int ix, int iy, Column& c) {
   const float tol = static_cast<float>(config_.ground_tolerance_m);
   const float clear = static_cast<float>(config_.clearance_m);
-  const double res = config_.voxel_size_m;
+  const double res = config_.column_size_m;
+  // A frontier looks into kFrontierDepthM (at least 2 columns) of never-observed ground: not a ring gap.
+  const int depth = std::max(2, static_cast<int>(std::lround(kFrontierDepthM / res)));
   static constexpr int kDirs[4][2] = {{1, 0}, {-1, 0}, {0, 1}, {0, -1}};
   const float step = static_cast<float>(config_.max_step_m);
   for (GroundLevel& g : c.ground) {
@@ -170,13 +212,16 @@ void WorldModel::recompute_flags(int ix, int iy, Column& c) {
         }
       }
     }
+    // The top of a vertical structure (a wall, a crate: its face was hit below the top in this column) is
+    // not ground a robot explores from, however many neighbours it has (diagonal walls cover several columns).
+    bool structure_top = false;
+    for (const ZBin& b : c.bins) structure_top = structure_top || (b.z_max < g.z - kStructureGapM && b.z_max >= g.z - 1.5f);
     bool frontier = false;
     for (const auto& d : kDirs) {
-      if (ground_neighbours < kMinGroundNeighbours) break;
-      const Column* n1 = column(ix + d[0], iy + d[1]);
-      if (observed_near(n1, g.z, 1.5f, clear)) continue;
-      const Column* n2 = column(ix + 2 * d[0], iy + 2 * d[1]);
-      if (!observed_near(n2, g.z, 1.5f, clear)) {
+      if (ground_neighbours < kMinGroundNeighbours || structure_top) break;
+      bool open = true;
+      for (int k = 1; k <= depth && open; ++k) open = !observed_near(column(ix + k * d[0], iy + k * d[1]), g.z, 1.5f, clear);
+      if (open) {
         frontier = true;
         break;
       }
@@ -206,7 +251,8 @@ void WorldModel::recompute_flags(int ix, int iy, Column& c) {
 
 void WorldModel::update() {
   if (dirty_.empty()) return;
-  const double res = config_.voxel_size_m;
+  const double res = config_.column_size_m;
+  const int reach = std::max(2, static_cast<int>(std::lround(kFrontierDepthM / res)));
   std::vector<uint64_t> affected;
   affected.reserve(dirty_.size() * 4);
   for (uint64_t key : dirty_) {
@@ -220,8 +266,11 @@ void WorldModel::update() {
       }
     }
     recompute_ground(c);
-    for (int dx = -2; dx <= 2; ++dx) {
-      for (int dy = -2; dy <= 2; ++dy) affected.push_back(column_key(ci.x + dx, ci.y + dy));
+    for (int dx = -reach; dx <= reach; ++dx) {
+      for (int dy = -reach; dy <= reach; ++dy) {
+        if (dx == 0 || dy == 0 || std::abs(dx) <= 1 || std::abs(dy) <= 1)
+          affected.push_back(column_key(ci.x + dx, ci.y + dy));
+      }
     }
   }
   dirty_.clear();
@@ -263,7 +312,7 @@ uint64_t WorldModel::frontier_key(int ix, int iy, float z) const {
 
 bool WorldModel::is_ground_voxel(const SurfaceVoxel& v) const {
   const Eigen::Vector3f m = v.mean();
-  const double res = config_.voxel_size_m;
+  const double res = config_.column_size_m;
   const Column* c = column(static_cast<int>(std::floor(m.x() / res)), static_cast<int>(std::floor(m.y() / res)));
   if (c == nullptr) return false;
   const float tol = static_cast<float>(config_.ground_tolerance_m);

@@ -57,6 +57,13 @@ class WorldModel {
   };
 
   explicit WorldModel(const ExploreConfig& config);
+  static constexpr int kHeightHistogramBins = 60;  // 3 m of 5 cm bins
+
+  // Points of the next scans within a small cylinder above these ground points are dropped: the other
+  // robots of the team, which are not part of the map (their bodies would read as obstacles or ground).
+  void set_exclusions(std::vector<Eigen::Vector3f> ground_points_M) { exclusion_centres_ = std::move(ground_points_M); }
+  // The sensor's height above its ground, measured from the scans (config sensor_height_m until then).
+  double sensor_height_m() const { return sensor_height_m_; }
 
   // Insert one scan. Returns the number of points dropped (not finite, out of range, out of key range).
   size_t add_scan(const Eigen::Isometry3d& T_M_S, std::span<const Eigen::Vector3f> points_S);
@@ -94,7 +101,12 @@ class WorldModel {
   void recompute_flags(int ix, int iy, Column& c);
   void mark_dirty(uint64_t key, Column& c);
 
+  bool excluded(const Eigen::Vector3f& p) const;
+
   ExploreConfig config_;
+  double sensor_height_m_;
+  int measured_scans_ = 0;
+  std::vector<Eigen::Vector3f> exclusion_centres_;
   std::unordered_map<uint64_t, Column> columns_;
   std::vector<uint64_t> dirty_;
   std::vector<SurfaceVoxel> voxels_;

@@ -95,7 +95,12 @@ TEST(WorldModel, TwoGroundLevelsUnderADeckAndNoneUnderALowObstacle) {
   table.center = {-6, 0, 0.75};
   table.half = {1, 1, 0.05};  // a table top at 0.8 m: below it no clearance
   world.boxes = {floor, deck, table};
-  WorldModel w(ExploreConfig{});
+  const ExploreConfig cfg;
+  WorldModel w(cfg);
+  // The column holding a point (columns are cfg.column_size_m wide).
+  auto column_at = [&](double x, double y) {
+    return w.column(static_cast<int>(std::floor(x / cfg.column_size_m)), static_cast<int>(std::floor(y / cfg.column_size_m)));
+  };
   test::Lidar lidar;
   // Scan from the floor and from the deck.
   std::vector<Eigen::Vector3d> sensors{{-9, 2, 1}};
@@ -108,12 +113,12 @@ TEST(WorldModel, TwoGroundLevelsUnderADeckAndNoneUnderALowObstacle) {
     w.add_scan(T, world.scan(T, lidar, 12, nullptr));
   }
   w.update();
-  const WorldModel::Column* under_deck = w.column(5, 6);
+  const WorldModel::Column* under_deck = column_at(5.5, 6.5);
   ASSERT_NE(under_deck, nullptr);
   ASSERT_EQ(under_deck->ground.size(), 2u);
   EXPECT_NEAR(under_deck->ground[0].z, 0.0, 0.05);
   EXPECT_NEAR(under_deck->ground[1].z, 3.5, 0.05);
-  const WorldModel::Column* under_table = w.column(-6, 0);
+  const WorldModel::Column* under_table = column_at(-5.5, 0.5);
   ASSERT_NE(under_table, nullptr);
   for (const auto& g : under_table->ground) EXPECT_GT(g.z, 0.5f) << "ground under a 0.8 m table top";
 }
