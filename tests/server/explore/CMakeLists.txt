@@ -8,3 +8,6 @@ muitare_test(test_server_explore
 # bench-explore: planner runtime per call on a large synthetic world (make bench).
 add_executable(bench-explore bench/bench_explore.cpp)
 target_link_libraries(bench-explore PRIVATE muitare_explore_testworld)
+
+# End to end with the simulator and oracle transforms: completion at >= 95 % explored (about 30 s).
+muitare_test(test_server_explore_oracle SOURCES oracle_run_test.cpp LIBS muitare_runner TIMEOUT 600)
