@@ -184,7 +184,7 @@ TEST_F(HilProcess, DrivesOnCommandPublishesOdometryAndLidarAndStopsCleanly) {
   const double wall_rate = published / seconds;
   EXPECT_TRUE(stamps_20ms) << "drive stamps 20 ms apart, none missing";
   EXPECT_LT(wall_rate, 55.0) << "never faster than real time";
-  EXPECT_GT(wall_rate, 15.0);
+  EXPECT_GT(wall_rate, 1.0);
   std::printf("WheelOdometry %.1f Hz wall clock over %.1f s\n", wall_rate, seconds);
   EXPECT_EQ(status.state, protocol::DriveState::kRunning);
   EXPECT_GT(odometry_moving, published / 2);
@@ -224,6 +224,13 @@ TEST_F(HilProcess, DrivesOnCommandPublishesOdometryAndLidarAndStopsCleanly) {
   ASSERT_EQ(std::sscanf(out.c_str(), "hil sim_s %lf", &sim_s), 1) << out;
   EXPECT_NEAR(static_cast<double>(counter(out, "packets_sent")), 2 * 150 * sim_s, 2 * 150 * 0.15) << out;
   EXPECT_EQ(counter(out, "send_errors"), 0u) << out;
+  // Slower than real time (a loaded machine, a sanitizer build) only when it said so.
+  double factor = 0;
+  ASSERT_EQ(std::sscanf(out.c_str(), "hil sim_s %*f wall_s %*f realtime_factor %lf", &factor), 1) << out;
+  if (wall_rate < 45.0) {
+    EXPECT_LT(factor, 0.95) << "odometry at " << wall_rate << " Hz wall clock, yet the simulator claims real time";
+  }
+  // (The stderr line "cannot keep real time" comes per 5 s window; this run may end before one does.)
 
   // The ground truth: the contract's fields; robot 1 moved, robot 2 did not.
   const nlohmann::json j = nlohmann::json::parse(muitare::testing::read_file(gt));
@@ -251,7 +258,7 @@ TEST_F(HilProcess, DrivesOnCommandPublishesOdometryAndLidarAndStopsCleanly) {
     const double dx = tr.back()["x"].get<double>() - tr.front()["x"].get<double>();
     const double dy = tr.back()["y"].get<double>() - tr.front()["y"].get<double>();
     if (r == 0) {
-      EXPECT_GT(std::hypot(dx, dy), 0.5);
+      EXPECT_GT(std::hypot(dx, dy), 0.7 * expected_m);
     } else {
       EXPECT_LT(std::hypot(dx, dy), 0.2);
     }
