@@ -11,7 +11,8 @@
 
 #include "firmware/core/agent.hpp"
 #include "server/app/server.hpp"
-#include "server/report/cloud_io.hpp"
+#include "server/report/map_files.hpp"
+#include "server/report/merge_error.hpp"
 #include "shared/bus/mem/mem_bus.hpp"
 #include "shared/bus/text/frame_text.hpp"
 #include "sim/picture/top_view.hpp"
@@ -42,10 +43,6 @@ class SteadyTicks final : public firmware::TickSource {
                                      .count());
   }
 };
-
-// Merges further off than this are counted as wrong (a different place, e.g. one floor off).
-constexpr double kWrongMergeTranslationM = 1.5;
-constexpr double kWrongMergeRotationDeg = 5.0;
 
 std::string default_name(const RunOptions& o) {
   std::string world = o.scenario.world;
@@ -397,11 +394,10 @@ struct SimRun::Impl {
       auto ta = T_W_segment.find({m.a.agent, m.a.session});
       auto tb = T_W_segment.find({m.b.agent, m.b.session});
       if (ta != T_W_segment.end() && tb != T_W_segment.end()) {
-        const Eigen::Isometry3d T_true = ta->second.inverse() * tb->second;
-        const Eigen::Isometry3d E = T_true.inverse() * m.T_Aa_Ab;
-        rec.trans_err_m = E.translation().norm();
-        rec.rot_err_deg = Eigen::AngleAxisd(E.rotation()).angle() * 180.0 / M_PI;
-        rec.wrong = *rec.trans_err_m > kWrongMergeTranslationM || *rec.rot_err_deg > kWrongMergeRotationDeg;
+        const server::MergeError e = server::merge_error(ta->second.inverse() * tb->second, m.T_Aa_Ab);
+        rec.trans_err_m = e.trans_err_m;
+        rec.rot_err_deg = e.rot_err_deg;
+        rec.wrong = e.wrong;
       }
       if (rec.wrong) ++rep.wrong_merges;
       rep.merges.push_back(rec);
@@ -460,15 +456,9 @@ struct SimRun::Impl {
     if (!out.problems.empty() && out.problems.front().rfind("cannot create", 0) == 0) return out;
     for (auto& p : write_trajectories(out.dir)) out.problems.push_back(p);
     if (options.write_map) {
-      std::vector<server::ColouredPoint> cloud;
-      for (const auto& mp : server->largest_submap_points(0.2)) {
-        server::ColouredPoint c;
-        c.p = mp.p;
-        server::palette_colour(mp.segment.agent - 1u, c.r, c.g, c.b);
-        cloud.push_back(c);
-      }
-      if (auto e = server::write_ply(out.dir + "/map.ply", cloud); !e.empty()) out.problems.push_back(e);
-      if (auto e = server::write_pcd(out.dir + "/map.pcd", cloud); !e.empty()) out.problems.push_back(e);
+      std::vector<server::AgentMapPoint> points;
+      for (const auto& mp : server->largest_submap_points(0.2)) points.push_back({mp.p, static_cast<int>(mp.segment.agent)});
+      for (auto& e : server::write_map_files(out.dir, points)) out.problems.push_back(e);
     }
     return out;
   }
