@@ -9,9 +9,9 @@
 #include <sys/socket.h>
 #include <unistd.h>
 
+#include <cctype>
 #include <chrono>
 #include <cstdio>
-#include <regex>
 #include <string>
 #include <thread>
 
@@ -78,10 +78,17 @@ uint16_t free_port_pair() {
   return 0;
 }
 
+// The number after the first whole word `name` followed by a space (no std::regex: GCC 12 warns
+// maybe-uninitialized inside <regex> at -O2 with the sanitizers, and -Werror makes that fatal).
 uint64_t counter(const std::string& text, const std::string& name) {
-  std::smatch m;
-  if (!std::regex_search(text, m, std::regex("\\b" + name + " ([0-9]+)"))) return UINT64_MAX;
-  return std::stoull(m[1]);
+  const std::string key = name + " ";
+  for (size_t at = text.find(key); at != std::string::npos; at = text.find(key, at + 1)) {
+    const bool word_start = at == 0 || !(std::isalnum(static_cast<unsigned char>(text[at - 1])) || text[at - 1] == '_');
+    const size_t digits = at + key.size();
+    if (!word_start || digits >= text.size() || !std::isdigit(static_cast<unsigned char>(text[digits]))) continue;
+    return std::stoull(text.substr(digits));
+  }
+  return UINT64_MAX;
 }
 
 class HilProcess : public ::testing::Test {
