@@ -25,11 +25,14 @@
 #include "shared/bus/open_port.hpp"
 #include "shared/bus/userspace/bus_server.hpp"
 #include "tools/canbridge/bridge.hpp"
+#include "tests/tools/loopback.hpp"
 
 namespace {
 
 using namespace muitare;
 using namespace muitare::canbridge;
+using muitare::testing::free_port;
+using muitare::testing::loopback;
 
 bool wanted(const std::string& name) {
   const char* only = std::getenv("MUITARE_BENCH_ONLY");
@@ -84,26 +87,6 @@ class BridgeThread {
   std::unique_ptr<Bridge> bridge_;
   std::thread thread_;
 };
-
-uint16_t free_port(int type) {
-  const int fd = ::socket(AF_INET, type, 0);
-  sockaddr_in a{};
-  a.sin_family = AF_INET;
-  a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-  ::bind(fd, reinterpret_cast<sockaddr*>(&a), sizeof(a));
-  socklen_t len = sizeof(a);
-  ::getsockname(fd, reinterpret_cast<sockaddr*>(&a), &len);
-  ::close(fd);
-  return ntohs(a.sin_port);
-}
-
-sockaddr_in loopback(uint16_t port) {
-  sockaddr_in a{};
-  a.sin_family = AF_INET;
-  a.sin_port = htons(port);
-  a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-  return a;
-}
 
 std::unique_ptr<bus::PollablePort> open_bus(const std::string& name) {
   bus::ErrorText e;

@@ -1,4 +1,4 @@
-// Helpers for the bridge tests: free loopback ports, the bridge's stats line, a bus client port.
+// Helpers for the bridge tests: the bridge's stats line, a bus client port (loopback ports: loopback.hpp).
 #pragma once
 
 #include <arpa/inet.h>
@@ -14,22 +14,10 @@
 #include <thread>
 
 #include "shared/bus/open_port.hpp"
+#include "tests/tools/loopback.hpp"
 #include "tests/tools/process.hpp"
 
 namespace muitare::testing {
-
-// A port the kernel just handed out for `type` (SOCK_DGRAM / SOCK_STREAM) on 127.0.0.1.
-inline uint16_t free_port(int type) {
-  const int fd = ::socket(AF_INET, type, 0);
-  sockaddr_in a{};
-  a.sin_family = AF_INET;
-  a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-  ::bind(fd, reinterpret_cast<sockaddr*>(&a), sizeof(a));
-  socklen_t len = sizeof(a);
-  ::getsockname(fd, reinterpret_cast<sockaddr*>(&a), &len);
-  ::close(fd);
-  return ntohs(a.sin_port);
-}
 
 // The value of `key` in the last "stats ..." line of `text` (-1 when absent).
 inline long long stat_value(const std::string& text, const std::string& key) {

@@ -153,10 +153,7 @@ TEST_F(UdpBridges, CarryFramesBothWaysInOrderUnderLoad) {
 
 TEST_F(UdpBridges, HostileDatagramsAreRejectedAndCounted) {
   const int fd = ::socket(AF_INET, SOCK_DGRAM, 0);
-  sockaddr_in to{};
-  to.sin_family = AF_INET;
-  to.sin_port = htons(port_a_);
-  to.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+  sockaddr_in to = loopback(port_a_);
   auto send_bytes = [&](const std::vector<uint8_t>& d) {
     ::sendto(fd, d.data(), d.size(), 0, reinterpret_cast<sockaddr*>(&to), sizeof(to));
   };
@@ -218,10 +215,7 @@ void send_from(const char* from_ip, uint16_t port, const std::vector<uint8_t>& d
   from.sin_family = AF_INET;
   inet_pton(AF_INET, from_ip, &from.sin_addr);
   ASSERT_EQ(::bind(fd, reinterpret_cast<sockaddr*>(&from), sizeof(from)), 0);
-  sockaddr_in to{};
-  to.sin_family = AF_INET;
-  to.sin_port = htons(port);
-  to.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+  sockaddr_in to = loopback(port);
   ::sendto(fd, d.data(), d.size(), 0, reinterpret_cast<sockaddr*>(&to), sizeof(to));
   ::close(fd);
 }
@@ -408,10 +402,7 @@ TEST_F(TcpBridges, TheServerTakesTheRestartedClient) {
 TEST_F(TcpBridges, HostileStreamsAreDroppedAndCounted) {
   auto connect_raw = [&] {
     const int fd = ::socket(AF_INET, SOCK_STREAM, 0);
-    sockaddr_in to{};
-    to.sin_family = AF_INET;
-    to.sin_port = htons(port_);
-    to.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+    sockaddr_in to = loopback(port_);
     EXPECT_EQ(::connect(fd, reinterpret_cast<sockaddr*>(&to), sizeof(to)), 0);
     return fd;
   };
