@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <set>
+#include <utility>
 
 #include "server/report/map_files.hpp"
 #include "server/report/merge_error.hpp"
@@ -41,18 +42,13 @@ RunReport build_process_report(const Server& server, const AgentWatch& watch, co
     rec.agents = {m.a.agent, m.b.agent};
     rec.time_s = m.time_s;
     rec.verification_distance_m = m.verification_distance_m;
+    std::optional<Eigen::Isometry3d> T_true;
     if (truth != nullptr) {
       const auto ta = T_W_A_of(*truth, watch, m.a);
       const auto tb = T_W_A_of(*truth, watch, m.b);
-      if (ta && tb) {
-        const MergeError e = merge_error(ta->inverse() * *tb, m.T_Aa_Ab);
-        rec.trans_err_m = e.trans_err_m;
-        rec.rot_err_deg = e.rot_err_deg;
-        rec.wrong = e.wrong;
-      }
+      if (ta && tb) T_true = ta->inverse() * *tb;
     }
-    if (rec.wrong) ++rep.wrong_merges;
-    rep.merges.push_back(rec);
+    add_merge(rep, std::move(rec), m.T_Aa_Ab, T_true);
   }
 
   const double secs = std::max(1e-9, info.duration_s);

@@ -3,6 +3,9 @@
 #pragma once
 
 #include <Eigen/Geometry>
+#include <optional>
+
+#include "server/report/run_report.hpp"
 
 namespace muitare::server {
 
@@ -18,5 +21,10 @@ struct MergeError {
 
 // Both transforms take agent b's frame into agent a's (T_Aa_Ab).
 MergeError merge_error(const Eigen::Isometry3d& T_Aa_Ab_true, const Eigen::Isometry3d& T_Aa_Ab_estimate);
+
+// Appends `merge` to the report with its error against the truth when the truth is known (else the
+// errors stay null), and counts it when it is wrong.
+void add_merge(RunReport& report, MergeRecord merge, const Eigen::Isometry3d& T_Aa_Ab_estimate,
+               const std::optional<Eigen::Isometry3d>& T_Aa_Ab_true);
 
 }  // namespace muitare::server
