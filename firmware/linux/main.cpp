@@ -6,7 +6,8 @@
 //                 [--lidar-xyz X,Y,Z]
 //
 // The server link and (with --drive can) the drive controller node share the bus: velocity commands
-// go to node 0x40+N, its WheelOdometry is integrated into the odometry pose. The lidar is a Velodyne
+// go to node 0x40+N, its WheelOdometry and Attitude (the drive board's IMU) are fused into the 3D
+// odometry pose (firmware/core/drive/drive_odometry.hpp). The lidar is a Velodyne
 // VLP-16 sending data packets over UDP (firmware/linux/vlp16_udp_source.hpp): its chunks and scan ends
 // go into the core as the simulator's in-process run feeds them (sim/runner/sim_run.cpp). The default
 // mount is the simulator's: upside down (its lidar turns counter-clockwise), 0.45 m above the base.
@@ -225,6 +226,17 @@ int main(int argc, char** argv) {
                    c.follower.paths_rejected_malformed + c.follower.paths_rejected_stale +
                        c.follower.paths_rejected_session + c.follower.paths_rejected_not_running,
                    c.keyframe.sent, c.keyframe.made, c.follower.watchdog_stops, ctl.p99_ticks(), ctl.max_ticks);
+      if (can_drive) {
+        const DriveOdometryCounters& o = split.odometry().counters();
+        const Pose2f p = split.odometry().planar();
+        std::fprintf(stderr,
+                     "muitare-agent: drive odometry steps=%u tilted=%u planar=%u gaps=%u attitudes=%u "
+                     "attitude_rejected=%u malformed=%u pose x=%.2f y=%.2f z=%.2f yaw=%.3f roll=%.3f pitch=%.3f\n",
+                     o.odometry_steps, o.tilted_steps, o.planar_steps, o.odometry_gaps, o.attitudes,
+                     o.attitude_rejected, split.drive_malformed(), static_cast<double>(p.x), static_cast<double>(p.y),
+                     static_cast<double>(split.odometry().z()), static_cast<double>(p.yaw),
+                     static_cast<double>(split.odometry().roll()), static_cast<double>(split.odometry().pitch()));
+      }
       if (lidar != nullptr) {
         const sensor::Vlp16Counters& l = lidar->counters();
         std::fprintf(stderr, "muitare-agent: lidar packets=%u ok=%u bad=%u dup=%u late=%u gaps=%u scans=%u points=%u\n",

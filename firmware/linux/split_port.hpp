@@ -1,9 +1,10 @@
 // Splits one bus port between the agent core and the drive node's messages: receive() hands the
-// core every frame except WheelOdometry / DriveStatus from this agent's drive controller, which go
-// to the odometry integrator (and the drive state) instead. Sends pass straight through.
+// core every frame except WheelOdometry / Attitude / DriveStatus from this agent's drive controller,
+// which go to the 3D drive odometry (firmware/core/drive/drive_odometry.hpp) and the drive state
+// instead. Sends pass straight through.
 #pragma once
 
-#include "firmware/core/drive/wheel_odometry.hpp"
+#include "firmware/core/drive/drive_odometry.hpp"
 #include "shared/can/can_port.hpp"
 #include "shared/protocol/ids.hpp"
 #include "shared/protocol/messages.hpp"
@@ -23,12 +24,20 @@ class SplitPort : public can::Port {
       if (protocol::decode_id(out, id) != Status::kOk || id.src != drive_ || id.dst != agent_) return r;
       if (id.type == protocol::MsgType::kWheelOdometry) {
         protocol::WheelOdometry m;
-        if (protocol::decode(out, m) == Status::kOk && odometry_.add(m)) odometry_fresh_ = true;
+        if (protocol::decode(out, m) != Status::kOk) ++drive_malformed_;
+        else if (odometry_.add(m)) odometry_fresh_ = true;
+        continue;
+      }
+      if (id.type == protocol::MsgType::kAttitude) {
+        protocol::Attitude m;
+        if (protocol::decode(out, m) == Status::kOk) odometry_.add(m);
+        else ++drive_malformed_;
         continue;
       }
       if (id.type == protocol::MsgType::kDriveStatus) {
         protocol::DriveStatus s;
         if (protocol::decode(out, s) == Status::kOk) drive_status_ = s;
+        else ++drive_malformed_;
         continue;
       }
       return r;
@@ -44,13 +53,18 @@ class SplitPort : public can::Port {
     return true;
   }
   const protocol::DriveStatus& drive_status() const { return drive_status_; }
+  const DriveOdometry& odometry() const { return odometry_; }
+  // Frames from our drive of its three types that did not decode (what decoded but was not used is in
+  // odometry().counters()).
+  uint32_t drive_malformed() const { return drive_malformed_; }
 
  private:
   can::Port& inner_;
   uint8_t agent_;
   uint8_t drive_;
-  WheelOdometryIntegrator odometry_;
+  DriveOdometry odometry_;
   bool odometry_fresh_ = false;
+  uint32_t drive_malformed_ = 0;
   protocol::DriveStatus drive_status_{};
 };
 

@@ -143,6 +143,14 @@ size_t describe_frame(const can::Frame& f, char* out, size_t cap) {
                       static_cast<unsigned>(m.last_cmd_seq), static_cast<unsigned>(m.supply_mv));
       break;
     }
+    case MsgType::kAttitude: {
+      Attitude m;
+      if ((s = decode(f, m)) == Status::kOk)
+        return append(out, cap, n, " roll=%.4f pitch=%.4f yaw_rate=%.4f stamp_ms=%u", static_cast<double>(m.roll_rad),
+                      static_cast<double>(m.pitch_rad), static_cast<double>(m.yaw_rate_rps),
+                      static_cast<unsigned>(m.stamp_ms));
+      break;
+    }
     case MsgType::kIsoTpPhysical:
     case MsgType::kIsoTpFunctional:
       return describe_isotp(f, out, cap, n);

@@ -24,7 +24,8 @@ inline constexpr NodeId kServerNode = 0;    // the exploration server
 inline constexpr NodeId kFirstAgent = 1;    // agents are 1..kMaxAgents
 inline constexpr NodeId kMaxAgents = 32;
 // Each agent's drive controller is its own CAN node in hardware-in-loop runs: it takes VelocityCommand
-// and publishes WheelOdometry / DriveStatus. Agent i's drive is node kDriveNodeBase + i (0x41..0x60).
+// and publishes WheelOdometry / DriveStatus / Attitude (its board's IMU). Agent i's drive is node
+// kDriveNodeBase + i (0x41..0x60).
 inline constexpr NodeId kDriveNodeBase = 0x40;
 inline constexpr NodeId kBroadcast = 0xFF;  // destination only: every node (e.g. an emergency stop)
 
@@ -54,6 +55,7 @@ enum class MsgType : uint8_t {
   kVelocityCommand = 0x30,  // agent -> its drive
   kWheelOdometry = 0x31,    // drive -> its agent
   kDriveStatus = 0x32,      // drive -> its agent, state and fault flags
+  kAttitude = 0x33,         // drive -> its agent, roll, pitch (gravity-referenced) and gyro yaw rate
   // ISO 15765-2 transport, normal fixed addressing. One type per addressing, both directions: the data
   // frames (SF/FF/CF) from A to B and the flow-control frames A sends for B's transfer to A all carry
   // 0x18DA<B><A>; the PCI type (first nibble) tells them apart, so a node runs one sender and one

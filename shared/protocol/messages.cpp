@@ -247,6 +247,32 @@ Status decode(const can::Frame& f, DriveStatus& out) {
   return Status::kOk;
 }
 
+// --- Attitude ---
+can::Frame encode(const Attitude& m, NodeId src, NodeId dst) {
+  Bits b;
+  b.put(0, 16, static_cast<uint64_t>(wire::quantize(m.roll_rad, 1e-4f, -kAttitudeRollCodeMax, kAttitudeRollCodeMax)));
+  b.put(16, 16,
+        static_cast<uint64_t>(wire::quantize(m.pitch_rad, 1e-4f, -kAttitudePitchCodeMax, kAttitudePitchCodeMax)));
+  b.put(32, 16, static_cast<uint64_t>(to_i16(m.yaw_rate_rps, 1e-4f)));
+  b.put(48, 16, m.stamp_ms);
+  return frame_of<Attitude>(b, src, dst);
+}
+Status decode(const can::Frame& f, Attitude& out) {
+  Bits b;
+  if (Status s = check<Attitude>(f, b); s != Status::kOk) return s;
+  const int64_t roll = b.get_signed(0, 16), pitch = b.get_signed(16, 16);
+  if (roll < -kAttitudeRollCodeMax || roll > kAttitudeRollCodeMax) return Status::kMalformed;
+  if (pitch < -kAttitudePitchCodeMax || pitch > kAttitudePitchCodeMax) return Status::kMalformed;
+  out.roll_rad = static_cast<float>(roll) * 1e-4f;
+  out.pitch_rad = static_cast<float>(pitch) * 1e-4f;
+  out.yaw_rate_rps = static_cast<float>(b.get_signed(32, 16)) * 1e-4f;
+  out.stamp_ms = static_cast<uint16_t>(b.get(48, 16));
+  return Status::kOk;
+}
+bool fits(const Attitude& m) {
+  return within(m.roll_rad, 3.1416f) && within(m.pitch_rad, 1.5708f) && within(m.yaw_rate_rps, 3.2767f);
+}
+
 const char* message_name(MsgType type) {
   switch (type) {
     case MsgType::kHeartbeat: return "Heartbeat";
@@ -256,6 +282,7 @@ const char* message_name(MsgType type) {
     case MsgType::kVelocityCommand: return "VelocityCommand";
     case MsgType::kWheelOdometry: return "WheelOdometry";
     case MsgType::kDriveStatus: return "DriveStatus";
+    case MsgType::kAttitude: return "Attitude";
     case MsgType::kIsoTpPhysical: return "IsoTp";
     case MsgType::kIsoTpFunctional: return "IsoTpFunctional";
   }

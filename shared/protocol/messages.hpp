@@ -209,6 +209,31 @@ struct DriveStatus {
 };
 
 // ------------------------------------------------------------------------------------------------
+// Attitude, drive -> its agent, with every WheelOdometry (same drive clock, same stamp): the attitude
+// of the base from the IMU on the drive controller's board (an AHRS: gyro + accelerometer), so the
+// agent can lay its wheel odometry on slopes (distance along the pitched heading) and give keyframes
+// roll and pitch. Roll and pitch are gravity-referenced (bounded error, no drift): the base's
+// orientation is Rz(yaw) * Ry(pitch) * Rx(roll) in a frame with z up against gravity (ZYX, as REP-103),
+// so a positive pitch points the nose DOWN. The yaw rate is the raw gyro about z of the base (bias
+// included), for a heading filter; the attitude has no absolute yaw.
+//   bits  0..15  roll       int16, 1e-4 rad   |roll|  <= pi   (|code| <= 31416, larger: kMalformed)
+//   bits 16..31  pitch      int16, 1e-4 rad   |pitch| <= pi/2 (|code| <= 15708, larger: kMalformed)
+//   bits 32..47  yaw_rate   int16, 1e-4 rad/s about z of the base (range +-3.2767 rad/s)
+//   bits 48..63  stamp_ms   uint16, drive clock in ms modulo 65536 (WheelOdometry's clock)
+// encode() saturates roll to +-pi and pitch to +-pi/2, so every frame it makes decodes.
+struct Attitude {
+  static constexpr MsgType kType = MsgType::kAttitude;
+  static constexpr uint8_t kVersion = 1;
+  static constexpr Priority kPriority = Priority::kDrive;
+  float roll_rad = 0;       // about x of the base, gravity-referenced
+  float pitch_rad = 0;      // about y of the base (positive: nose down)
+  float yaw_rate_rps = 0;   // gyro, about z of the base, counter-clockwise
+  uint16_t stamp_ms = 0;    // drive clock, ms modulo 65536
+};
+inline constexpr int32_t kAttitudeRollCodeMax = 31416;   // pi / 1e-4
+inline constexpr int32_t kAttitudePitchCodeMax = 15708;  // (pi / 2) / 1e-4
+
+// ------------------------------------------------------------------------------------------------
 // Encoding and decoding. encode() builds a classic 8-byte frame with the 29-bit identifier
 // make_id(priority, kVersion, kType, dst, src).
 can::Frame encode(const Heartbeat& m, NodeId src, NodeId dst);
@@ -218,6 +243,7 @@ can::Frame encode(const ControlCommand& m, NodeId src, NodeId dst);
 can::Frame encode(const VelocityCommand& m, NodeId src, NodeId dst);
 can::Frame encode(const WheelOdometry& m, NodeId src, NodeId dst);
 can::Frame encode(const DriveStatus& m, NodeId src, NodeId dst);
+can::Frame encode(const Attitude& m, NodeId src, NodeId dst);
 
 Status decode(const can::Frame& f, Heartbeat& out);
 Status decode(const can::Frame& f, OdometryPose& out);
@@ -226,11 +252,13 @@ Status decode(const can::Frame& f, ControlCommand& out);
 Status decode(const can::Frame& f, VelocityCommand& out);
 Status decode(const can::Frame& f, WheelOdometry& out);
 Status decode(const can::Frame& f, DriveStatus& out);
+Status decode(const can::Frame& f, Attitude& out);
 
 // True when every field is inside the wire range (encode() would not saturate).
 bool fits(const OdometryPose& m);
 bool fits(const VelocityCommand& m);
 bool fits(const WheelOdometry& m);
+bool fits(const Attitude& m);
 
 // The identifier of a frame of ours: kMalformed unless it is an extended data frame (no RTR/error flag).
 Status decode_id(const can::Frame& f, CanId& out);

@@ -8,6 +8,7 @@ target_link_libraries(muitare_sim_vlp16 PUBLIC muitare_sim muitare_sensor)
 
 add_library(muitare_sim_hil STATIC
   drive_node.cpp
+  imu_model.cpp
   drive_bus.cpp
   simulated_hardware.cpp
   realtime_pacer.cpp

@@ -62,6 +62,7 @@ DriveCounters DriveBus::drive_totals() const {
     t.stalls += c.stalls;
     t.emergency_stops += c.emergency_stops;
     t.odometry_sent += c.odometry_sent;
+    t.attitude_sent += c.attitude_sent;
     t.status_sent += c.status_sent;
     t.tx_failures += c.tx_failures;
   }

@@ -89,7 +89,7 @@ WheelTarget DriveNode::target() const {
   return commanded_;
 }
 
-void DriveNode::step(TimeUs now_us, const OdometrySample& odometry) {
+void DriveNode::step(TimeUs now_us, const OdometrySample& odometry, const ImuSample* imu) {
   if (estop_) {
     state_ = protocol::DriveState::kEmergencyStop;
   } else if ((state_ == protocol::DriveState::kRunning || state_ == protocol::DriveState::kHolding) &&
@@ -117,7 +117,7 @@ void DriveNode::step(TimeUs now_us, const OdometrySample& odometry) {
   }
 
   if (!have_odometry_ || now_us >= next_odometry_us_) {
-    send_odometry(now_us, odometry);
+    send_odometry(now_us, odometry, imu);
     next_odometry_us_ = (have_odometry_ && next_odometry_us_ + config_.odometry_period_us > now_us)
                             ? next_odometry_us_ + config_.odometry_period_us
                             : now_us + config_.odometry_period_us;
@@ -130,18 +130,31 @@ void DriveNode::step(TimeUs now_us, const OdometrySample& odometry) {
   }
 }
 
-void DriveNode::send_odometry(TimeUs now_us, const OdometrySample& odometry) {
+void DriveNode::send_odometry(TimeUs now_us, const OdometrySample& odometry, const ImuSample* imu) {
   protocol::WheelOdometry m;
   if (have_odometry_ && now_us > last_odometry_us_) {
-    // The increment in the heading at mid-interval: what the agent's midpoint integrator undoes.
+    // The increment along the base's x axis at mid-interval (heading and pitch): what the agent's
+    // midpoint integrator undoes. With z = pitch = 0 this is the planar projection.
     const double dt = static_cast<double>(now_us - last_odometry_us_) * 1e-6;
     const double dyaw = wrap_pi(odometry.yaw - last_odometry_.yaw);
     const double mid = last_odometry_.yaw + 0.5 * dyaw;
+    const double pitch_mid = 0.5 * (last_odometry_.pitch + odometry.pitch);
     const double dx = odometry.x - last_odometry_.x, dy = odometry.y - last_odometry_.y;
-    m.forward_mps = static_cast<float>((std::cos(mid) * dx + std::sin(mid) * dy) / dt);
+    const double dz = odometry.z - last_odometry_.z;
+    const double cp = std::cos(pitch_mid);
+    m.forward_mps =
+        static_cast<float>((cp * std::cos(mid) * dx + cp * std::sin(mid) * dy - std::sin(pitch_mid) * dz) / dt);
     m.yaw_rate_rps = static_cast<float>(dyaw / dt);
   }
   m.stamp_ms = static_cast<uint16_t>((now_us / 1000u) & 0xFFFFu);
+  if (imu != nullptr) {
+    protocol::Attitude a;
+    a.roll_rad = static_cast<float>(imu->roll);
+    a.pitch_rad = static_cast<float>(imu->pitch);
+    a.yaw_rate_rps = static_cast<float>(imu->gyro_z);
+    a.stamp_ms = m.stamp_ms;
+    send(protocol::encode(a, node_, config_.agent), counters_.attitude_sent);
+  }
   m.seq = odometry_seq_++;
   m.flags = (faults_ & protocol::kFaultMotorStall) != 0 ? protocol::kWheelStalled : 0;
   last_odometry_ = odometry;

@@ -5,10 +5,12 @@
 //
 //   on_frame(f, now)       VelocityCommand from its agent (decoded, clamped, counted), a broadcast
 //                          emergency stop; anything else addressed to the drive is counted and ignored
-//   step(now, odometry)    command timeout, stall detection, WheelOdometry every odometry_period_us
-//                          (the body-frame velocity of the drifting odometry model over the period, so
-//                          the agent's integrator reproduces the simulator's noisy odometry), DriveStatus
-//                          every status_period_us and at once on a change of state or faults
+//   step(now, odometry, imu)  command timeout, stall detection, WheelOdometry every odometry_period_us
+//                          (the velocity along the base's x axis of the drifting odometry model over the
+//                          period, in 3D, so the agent's integrator reproduces the simulator's noisy
+//                          odometry on slopes too), with an Attitude frame of the same stamp just before
+//                          it when an IMU sample is given (the board's IMU), DriveStatus every
+//                          status_period_us and at once on a change of state or faults
 //
 // Time is the simulator's (sim/hil paces it to CLOCK_MONOTONIC); the WheelOdometry stamp is its
 // milliseconds modulo 65536, as the protocol's drive clock.
@@ -20,6 +22,7 @@
 #include "shared/core/geometry.hpp"
 #include "shared/protocol/ids.hpp"
 #include "shared/protocol/messages.hpp"
+#include "sim/hil/imu_model.hpp"
 
 namespace muitare::sim::hil {
 
@@ -47,14 +50,17 @@ struct DriveCounters {
   uint64_t stalls = 0;               // onsets of the stall fault
   uint64_t emergency_stops = 0;      // broadcast emergency stops obeyed
   uint64_t odometry_sent = 0;
+  uint64_t attitude_sent = 0;
   uint64_t status_sent = 0;
   uint64_t tx_failures = 0;          // sends the port refused (no space / error)
 };
 
-// The vehicle's odometry in its frame A_i (drifting, as the simulator's odometry model gives it), and
-// its true speed (for the stall fault).
+// The vehicle's odometry (drifting, as the simulator's odometry model gives it) in a gravity-aligned
+// frame fixed at its start (z up; yaw and pitch of the base in the ZYX convention, positive pitch =
+// nose down), and its true speed (for the stall fault). z = pitch = 0 is planar odometry.
 struct OdometrySample {
-  double x = 0, y = 0, yaw = 0;   // metres, radians, frame A_i (planar: the protocol's odometry is planar)
+  double x = 0, y = 0, z = 0;     // metres
+  double yaw = 0, pitch = 0;      // radians
   double true_speed_mps = 0;      // magnitude of the true base velocity
 };
 
@@ -74,8 +80,9 @@ class DriveNode {
   bool on_frame(const can::Frame& frame, TimeUs now_us);
   // A decoded command as if it came over the bus (its checks and counters apply).
   void apply(const protocol::VelocityCommand& command, TimeUs now_us);
-  // Timeouts, stall detection and the frames due at now_us.
-  void step(TimeUs now_us, const OdometrySample& odometry);
+  // Timeouts, stall detection and the frames due at now_us; with an IMU sample, an Attitude frame with
+  // every WheelOdometry.
+  void step(TimeUs now_us, const OdometrySample& odometry, const ImuSample* imu = nullptr);
 
   WheelTarget target() const;
   protocol::DriveState state() const { return state_; }
@@ -84,7 +91,7 @@ class DriveNode {
 
  private:
   void send_status(TimeUs now_us);
-  void send_odometry(TimeUs now_us, const OdometrySample& odometry);
+  void send_odometry(TimeUs now_us, const OdometrySample& odometry, const ImuSample* imu);
   void send(const can::Frame& frame, uint64_t& sent_counter);
 
   can::Port& port_;

@@ -139,7 +139,7 @@ HilSummary HilRun::run(const volatile std::sig_atomic_t* stop) {
   const TimeUs duration_us = static_cast<TimeUs>(std::llround(m.config.duration_s * 1e6));
   const TimeUs start_mono = bus::monotonic_now_us();
   RealtimePacer pacer(step_us, start_mono);
-  SimulatedHardware hardware(sim, *m.drives, *m.lidar);
+  SimulatedHardware hardware(sim, *m.drives, *m.lidar, m.config.imu_enabled, m.config.imu);
   HilSummary s;
   TimeUs next_trajectory_us = 0, next_timeline_us = 0;
 

@@ -11,6 +11,7 @@
 #include <string>
 
 #include "sim/hil/drive_bus.hpp"
+#include "sim/hil/imu_model.hpp"
 #include "sim/hil/lidar_output.hpp"
 #include "sim/scenario_config.hpp"
 
@@ -24,6 +25,8 @@ struct HilConfig {
   std::string picture_path;       // trajectories.png; "" = none
   bool progress = false;          // a progress line on stderr each second (a terminal)
   DriveNodeConfig drive;          // agent is set per robot; limits from scenario.vehicle
+  bool imu_enabled = true;        // the drives send Attitude from their IMU (false: planar robots)
+  ImuConfig imu;                  // its noise (seeded from scenario.seed)
   double slow_warning_factor = 0.9;  // warn when a 5 s window achieves less than this
   size_t max_frames_per_read = 512;  // bus frames read before the loop looks at the clock again
 };

@@ -9,6 +9,10 @@ muitare_test(test_fw_core
   LIBS muitare_firmware muitare_protocol)
 muitare_embedded(test_fw_core)
 
+# The CAN drive's 3D odometry (wheel odometry + the drive board's attitude) on constructed inputs.
+muitare_test(test_fw_drive SOURCES core/drive_odometry_test.cpp LIBS muitare_firmware muitare_protocol Eigen3::Eigen)
+muitare_embedded(test_fw_drive)
+
 # The whole agent against a fake server; its own binary because it interposes malloc.
 muitare_test(test_fw_agent
   SOURCES core/agent_test.cpp support/malloc_counter.cpp

@@ -44,6 +44,7 @@ std::vector<fuzz::Bytes> fuzz::seeds() {
   add(encode(VelocityCommand{0.5f, 0.1f, 3, 100, false}, 1, 0x41));
   add(encode(WheelOdometry{0.5f, 0.1f, 3, 4, 1}, 0x41, 1));
   add(encode(DriveStatus{DriveState::kRunning, 0, 1, 24000}, 0x41, 1));
+  add(encode(Attitude{0.05f, -0.1f, 0.2f, 1234}, 0x41, 1));
   return out;
 }
 
@@ -62,6 +63,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   round_trip<VelocityCommand>(f);
   round_trip<WheelOdometry>(f);
   round_trip<DriveStatus>(f);
+  round_trip<Attitude>(f);
   char text[128];
   std::memset(text, 'X', sizeof text);
   const size_t len = describe_frame(f, text, 100);

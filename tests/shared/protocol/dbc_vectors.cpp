@@ -93,6 +93,13 @@ int main() {
     head(f);
     std::printf(" state=%u fault_flags=%u last_cmd_seq=%u supply=%u\n", unsigned(sd.state),
                 unsigned(sd.fault_flags), unsigned(sd.last_cmd_seq), unsigned(sd.supply_mv));
+
+    Attitude at{u(rng) * 3.3f, u(rng) * 1.7f, u(rng) * 3.4f, static_cast<uint16_t>(rng())};
+    f = encode(at, kDrive, kAgent);
+    Attitude atd = decoded<Attitude>(f);
+    head(f);
+    std::printf(" roll=%.9g pitch=%.9g yaw_rate=%.9g stamp_ms=%u\n", double(atd.roll_rad), double(atd.pitch_rad),
+                double(atd.yaw_rate_rps), unsigned(atd.stamp_ms));
   }
   return 0;
 }

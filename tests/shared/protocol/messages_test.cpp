@@ -241,8 +241,9 @@ TEST(Messages, DecodeNeverCrashesOnRandomFrames) {
     can::Frame f{};
     const MsgType types[] = {MsgType::kHeartbeat, MsgType::kOdometryPose, MsgType::kAck,
                              MsgType::kControlCommand, MsgType::kVelocityCommand, MsgType::kWheelOdometry,
-                             MsgType::kDriveStatus, MsgType::kIsoTpPhysical, static_cast<MsgType>(rng())};
-    f.can_id = make_id(static_cast<Priority>(rng() % 8), static_cast<uint8_t>(rng() % 4), types[rng() % 9],
+                             MsgType::kDriveStatus, MsgType::kAttitude, MsgType::kIsoTpPhysical,
+                             static_cast<MsgType>(rng())};
+    f.can_id = make_id(static_cast<Priority>(rng() % 8), static_cast<uint8_t>(rng() % 4), types[rng() % 10],
                        static_cast<NodeId>(rng()), static_cast<NodeId>(rng())) |
                CAN_EFF_FLAG;
     f.len = (rng() % 4 == 0) ? static_cast<uint8_t>(rng() % 65) : 8;
@@ -254,6 +255,8 @@ TEST(Messages, DecodeNeverCrashesOnRandomFrames) {
     VelocityCommand e;
     WheelOdometry g;
     DriveStatus h;
+    Attitude att;
+    ok += decode(f, att) == Status::kOk;
     ok += decode(f, a) == Status::kOk;
     ok += decode(f, b) == Status::kOk;
     ok += decode(f, c) == Status::kOk;
@@ -284,6 +287,79 @@ TEST(Messages, DescribeNamesIsoTpAndUnknownFrames) {
   char tiny[6];
   EXPECT_EQ(describe_frame(bad, tiny, sizeof tiny), 5u);
   EXPECT_STREQ(tiny, "Heart");
+}
+
+
+// Attitude: the drive's IMU. Round trip at the wire resolution, saturation to the valid ranges (so every
+// encoded frame decodes), every code re-encodes to itself, and out-of-range codes are malformed.
+TEST(Messages, AttitudeRoundTripAndRanges) {
+  Attitude a{0.0523f, -0.2617f, -0.0123f, 65535};
+  ASSERT_TRUE(fits(a));
+  Attitude d;
+  const can::Frame f = encode(a, drive_node_of(3), 3);
+  EXPECT_EQ(parse_id(can::raw_id(f)).type, MsgType::kAttitude);
+  EXPECT_EQ(parse_id(can::raw_id(f)).priority, Priority::kDrive);
+  ASSERT_EQ(decode(f, d), Status::kOk);
+  EXPECT_NEAR(d.roll_rad, 0.0523f, 5.1e-5f);
+  EXPECT_NEAR(d.pitch_rad, -0.2617f, 5.1e-5f);
+  EXPECT_NEAR(d.yaw_rate_rps, -0.0123f, 5.1e-5f);
+  EXPECT_EQ(d.stamp_ms, 65535);
+
+  // Beyond the physical ranges: saturated, and the frame still decodes.
+  Attitude big{4.0f, -2.0f, 9.0f, 0};
+  EXPECT_FALSE(fits(big));
+  ASSERT_EQ(decode(encode(big, 0x41, 1), d), Status::kOk);
+  EXPECT_NEAR(d.roll_rad, 3.1416f, 1e-4f);
+  EXPECT_NEAR(d.pitch_rad, -1.5708f, 1e-4f);
+  EXPECT_NEAR(d.yaw_rate_rps, 3.2767f, 1e-4f);
+  Attitude nan{std::nanf(""), std::nanf(""), std::nanf(""), 7};
+  EXPECT_FALSE(fits(nan));
+  ASSERT_EQ(decode(encode(nan, 0x41, 1), d), Status::kOk);
+  EXPECT_EQ(d.roll_rad, 0.0f);
+  EXPECT_EQ(d.pitch_rad, 0.0f);
+
+  // Every pitch code decodes and re-encodes to the same bytes (the decoder's floats quantize back).
+  for (int32_t code = -kAttitudePitchCodeMax; code <= kAttitudePitchCodeMax; ++code) {
+    Attitude m;
+    m.pitch_rad = static_cast<float>(code) * 1e-4f;
+    m.roll_rad = static_cast<float>(2 * code) * 1e-4f;
+    const can::Frame g = encode(m, 0x41, 1);
+    ASSERT_EQ(decode(g, d), Status::kOk) << code;
+    const can::Frame h = encode(d, 0x41, 1);
+    ASSERT_EQ(std::memcmp(g.data, h.data, 8), 0) << code;
+  }
+}
+
+TEST(Messages, AttitudeRejectsMalformedFrames) {
+  Attitude d;
+  can::Frame f = encode(Attitude{}, 0x41, 1);
+  auto put16 = [&f](int byte, int16_t v) { std::memcpy(f.data + byte, &v, 2); };
+  put16(0, 31417);  // roll beyond pi
+  EXPECT_EQ(decode(f, d), Status::kMalformed);
+  put16(0, -32768);
+  EXPECT_EQ(decode(f, d), Status::kMalformed);
+  put16(0, -31416);
+  EXPECT_EQ(decode(f, d), Status::kOk);
+  put16(2, 15709);  // pitch beyond pi/2
+  EXPECT_EQ(decode(f, d), Status::kMalformed);
+  put16(2, -15709);
+  EXPECT_EQ(decode(f, d), Status::kMalformed);
+  put16(2, 15708);
+  EXPECT_EQ(decode(f, d), Status::kOk);
+  can::Frame short_frame = encode(Attitude{}, 0x41, 1);
+  short_frame.len = 7;
+  EXPECT_EQ(decode(short_frame, d), Status::kMalformed);
+  can::Frame other_version = encode(Attitude{}, 0x41, 1);
+  other_version.can_id = (other_version.can_id & ~(0x3u << 24)) | (2u << 24);
+  EXPECT_EQ(decode(other_version, d), Status::kBadVersion);
+  WheelOdometry w;
+  EXPECT_EQ(decode(encode(Attitude{}, 0x41, 1), w), Status::kUnsupported);
+  char text[128];
+  describe_frame(encode(Attitude{0.1f, -0.2f, 0.05f, 42}, 0x41, 1), text, sizeof text);
+  EXPECT_STREQ(text, "Attitude 65->1 roll=0.1000 pitch=-0.2000 yaw_rate=0.0500 stamp_ms=42");
+  put16(2, 32767);
+  describe_frame(f, text, sizeof text);
+  EXPECT_STREQ(text, "Attitude 65->1 malformed (malformed)");
 }
 
 }  // namespace
