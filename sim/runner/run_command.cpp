@@ -75,7 +75,7 @@ int run_command(int argc, char** argv) {
   const std::vector<std::string> bus_offs = take_repeated(argc, argv, "--bus-off");
   const Flags flags(argc, argv,
                     {"strategy", "agents", "seed", "out", "name", "scale", "merge", "can", "time-cap", "bandwidth",
-                     "loss", "duplicate", "reorder", "placement", "lidar-columns", "progress", "candump"});
+                     "loss", "duplicate", "reorder", "placement", "lidar-columns", "progress", "candump", "corrupt-paths", "stuck-after"});
   if (flags.positionals().size() != 1)
     throw UsageError("expects one SCENARIO (rooms, loop, campus-patch, campus, garage, mesh:<file>)");
   RunOptions o;
@@ -104,6 +104,8 @@ int run_command(int argc, char** argv) {
   o.faults.loss_probability = flags.number("loss", 0, 0, 0.9);
   o.faults.duplicate_probability = flags.number("duplicate", 0, 0, 0.9);
   o.faults.reorder_probability = flags.number("reorder", 0, 0, 0.9);
+  o.path_corruption_probability = flags.number("corrupt-paths", 0, 0, 1);
+  o.stuck.after_s = flags.number("stuck-after", o.stuck.after_s, 1, 36000);
   for (const auto& r : reboots) o.reboots.push_back(parse_reboot(r));
   for (const auto& b : bus_offs) o.bus_offs.push_back(parse_bus_off(b));
   if (flags.has("candump")) {
@@ -130,6 +132,8 @@ int run_command(int argc, char** argv) {
     std::printf("  explored %.0f of %.0f m3 (%.1f%%), %zu merges (%d wrong)\n", *r.explored_volume_m3,
                 *r.explorable_volume_m3, 100.0 * *r.explored_volume_m3 / std::max(1e-9, *r.explorable_volume_m3),
                 r.merges.size(), r.wrong_merges);
+  if (r.extra.contains("problems"))
+    for (const auto& p : r.extra["problems"]) std::printf("  %s\n", p.get<std::string>().c_str());
   std::printf("  report: %s/summary.json\n", out.dir.c_str());
   const bool written = out.problems.empty() || out.problems.front().rfind("cannot create", 0) != 0;
   return written ? 0 : 1;

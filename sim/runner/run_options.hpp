@@ -8,6 +8,7 @@
 
 #include "server/app/strategy.hpp"
 #include "shared/bus/mem/fault_model.hpp"
+#include "sim/runner/stuck_detector.hpp"
 #include "sim/scenario_config.hpp"
 
 namespace muitare::sim {
@@ -31,6 +32,8 @@ struct RunOptions {
   std::string name;                 // default: <world>-<strategy>-<N>-s<seed>
   double time_cap_s = 1800;         // simulated time after which the run ends unfinished
   double no_progress_limit_s = 300; // ... or after this long without explored-volume growth
+  StuckConfig stuck;                // an agent still for stuck.after_s while not told to stop is stuck;
+                                    // the run ends when every agent is stuck or done (and one is stuck)
   double linger_after_complete_s = 60;  // time given to agents to return once exploration is complete
   bool classic_can = false;         // classic CAN (8-byte frames, 1 Mbit/s) instead of CAN FD 1/5 Mbit/s
   double nominal_bitrate = 1e6;
@@ -39,6 +42,9 @@ struct RunOptions {
   bus::FaultConfig faults;
   std::vector<RebootFault> reboots;
   std::vector<BusOffFault> bus_offs;
+  // Probability per server -> agent path frame that one message byte arrives changed (a payload error
+  // that escaped the CAN CRC; sim/runner/path_tap.hpp). The firmware must reject every such path.
+  double path_corruption_probability = 0;
   bool progress = true;             // progress bar on stderr when it is a terminal
   bool write_candump = false;       // keep the CAN traffic as a candump log in the report folder (can.log; large)
   std::string candump_path;         // ... or in this file (non-empty: implies write_candump)

@@ -7,6 +7,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <map>
+#include <optional>
 #include <stdexcept>
 
 #include "firmware/core/agent.hpp"
@@ -16,6 +17,8 @@
 #include "shared/bus/mem/mem_bus.hpp"
 #include "shared/bus/text/frame_text.hpp"
 #include "sim/picture/top_view.hpp"
+#include "sim/runner/path_tap.hpp"
+#include "sim/runner/stuck_detector.hpp"
 #include "sim/simulation.hpp"
 
 namespace muitare::sim {
@@ -107,12 +110,25 @@ class CandumpLog {
 struct SimRun::Impl {
   struct Robot {
     std::unique_ptr<bus::MemPort> port;
+    std::unique_ptr<PathTap> tap;  // the firmware's view of its port: watches (and may corrupt) its paths
     std::unique_ptr<SimDrive> drive;
     std::unique_ptr<firmware::Agent> agent;
     firmware::AgentConfig config;
     uint16_t session = 1;
     Eigen::Isometry3d T_A0_Acur = Eigen::Isometry3d::Identity();  // reboots move the odometry origin
     std::vector<double> reboot_times;
+    uint32_t checked_seq = 0;        // the follower's sequence number last compared with the tap's record
+    bool checked_any = false;
+    uint64_t corrupt_paths_acted_on = 0;
+    bool reaches_explorable = true;  // its start is on the explorable space's drivable ground
+  };
+  // A reboot and what became of it: when the server saw the new session, when it was merged again.
+  struct RebootRecord {
+    int robot = 0;
+    double time_s = 0;
+    uint16_t session = 0;
+    std::optional<double> rejoined_s;
+    std::optional<double> merged_s;
   };
 
   RunOptions options;
@@ -132,6 +148,9 @@ struct SimRun::Impl {
   std::string end_reason;
   std::vector<std::pair<int, Eigen::Vector3d>> merge_marks;  // robot, its world position at the merge
   size_t merges_seen = 0;
+  std::unique_ptr<StuckDetector> stuck;
+  std::vector<RebootRecord> reboot_log;
+  std::vector<std::string> problems;  // what the report must say about the scenario (agents walled in)
 
   explicit Impl(const RunOptions& o) : options(o) {
     if (options.scenario.robots < 1) throw std::invalid_argument("--agents must be at least 1");
@@ -173,7 +192,9 @@ struct SimRun::Impl {
       Robot& r = robots[i];
       r.port = bus->attach();
       r.drive = std::make_unique<SimDrive>(*sim, static_cast<int>(i));
-      r.agent = std::make_unique<firmware::Agent>(*r.port, *r.drive, &ticks);
+      r.tap = std::make_unique<PathTap>(*r.port, static_cast<protocol::NodeId>(i + 1), protocol::kServerNode,
+                                        options.path_corruption_probability, options.scenario.seed);
+      r.agent = std::make_unique<firmware::Agent>(*r.tap, *r.drive, &ticks);
       r.config.node_id = static_cast<uint8_t>(i + 1);
       r.config.session = r.session;
       r.config.T_base_sensor = T_base_sensor;
@@ -186,6 +207,8 @@ struct SimRun::Impl {
         if (f.robot == static_cast<int>(i)) r.reboot_times.push_back(f.time_s);
       register_segment(i);
     }
+    stuck = std::make_unique<StuckDetector>(static_cast<int>(robots.size()), options.stuck);
+    check_reachability();
     if (!options.candump_path.empty() || options.write_candump) {
       std::string path = options.candump_path;
       if (path.empty()) {
@@ -196,6 +219,25 @@ struct SimRun::Impl {
         path = dir + "/can.log";
       }
       candump = std::make_unique<CandumpLog>(*bus, path);
+    }
+  }
+
+  // An agent whose start is not connected to the explorable space (walled in) cannot do its share:
+  // say so in the report from the start instead of leaving a low explored share unexplained.
+  void check_reachability() {
+    const FreeSpaceGraph& fs = sim->free_space();
+    for (size_t i = 0; i < robots.size(); ++i) {
+      const int cell = fs.cell_at(sim->T_W_base(static_cast<int>(i)).translation() + Eigen::Vector3d(0, 0, 0.3));
+      const int comp = cell >= 0 ? fs.cells()[static_cast<size_t>(cell)].component : -1;
+      robots[i].reaches_explorable = comp >= 0 && comp == fs.main_component();
+      if (!robots[i].reaches_explorable) {
+        const double area = comp >= 0 ? fs.component_size(comp) * 0.25 : 0.0;
+        char text[200];
+        std::snprintf(text, sizeof(text),
+                      "agent %zu is walled in: its start is not connected to the explorable space (it can reach %.0f m2 of ground)",
+                      i + 1, area);
+        problems.emplace_back(text);
+      }
     }
   }
 
@@ -212,10 +254,14 @@ struct SimRun::Impl {
     r.T_A0_Acur = sim->odometry_T_Ai_base(static_cast<int>(i));
     ++r.session;
     r.config.session = r.session;
-    r.agent = std::make_unique<firmware::Agent>(*r.port, *r.drive, &ticks);
+    r.agent = std::make_unique<firmware::Agent>(*r.tap, *r.drive, &ticks);
     r.agent->init(r.config, now);
+    r.tap->forget_paths();
+    r.checked_any = false;
     sim->set_velocity_command(static_cast<int>(i), 0, 0);
     register_segment(i);
+    stuck->restart(static_cast<int>(i), sim->sim_time(), sim->T_W_base(static_cast<int>(i)).translation());
+    reboot_log.push_back({static_cast<int>(i), sim->sim_time(), r.session, std::nullopt, std::nullopt});
   }
 
   Pose3f odometry_now(size_t i, const Pose3f& T_A0_base) const {
@@ -246,8 +292,12 @@ struct SimRun::Impl {
     }
     bus->advance_to(now);
     if (candump) candump->drain();
-    for (auto& r : robots) r.agent->step(now);
+    for (auto& r : robots) {
+      r.agent->step(now);
+      check_followed_path(r);
+    }
     server->step(now);
+    track_reboots(t);
 
     const auto& merges = server->merges();
     for (; merges_seen < merges.size(); ++merges_seen) {
@@ -262,6 +312,9 @@ struct SimRun::Impl {
     }
     if (t >= next_sample_s) {
       next_sample_s += 1.0;
+      for (size_t i = 0; i < robots.size(); ++i)
+        stuck->update(static_cast<int>(i), t, sim->T_W_base(static_cast<int>(i)).translation(),
+                      robots[i].tap->has_path() && robots[i].tap->last_was_stop());
       server::TimelineRow row;
       row.t_s = t;
       row.explored_m3 = explored;
@@ -273,6 +326,31 @@ struct SimRun::Impl {
     }
   }
 
+  // A robot acts on the path its follower accepted: that path must not be one the tap corrupted.
+  void check_followed_path(Robot& r) {
+    const firmware::PathFollower& f = r.agent->follower();
+    if (!f.has_seq() || (r.checked_any && f.seq() == r.checked_seq)) return;
+    r.checked_any = true;
+    r.checked_seq = f.seq();
+    if (r.tap->corrupted(f.seq())) ++r.corrupt_paths_acted_on;
+  }
+
+  void track_reboots(double t) {
+    for (auto& rb : reboot_log) {
+      const auto agent = static_cast<server::AgentId>(rb.robot + 1);
+      if (!rb.rejoined_s) {
+        const auto* rec = server->link().registry().find(agent);
+        if (rec != nullptr && rec->session == rb.session && rec->online) rb.rejoined_s = t;
+      }
+      if (!rb.merged_s)
+        for (const auto& m : server->merges())
+          if ((m.a.agent == agent && m.a.session == rb.session) || (m.b.agent == agent && m.b.session == rb.session)) {
+            rb.merged_s = m.time_s;
+            break;
+          }
+    }
+  }
+
   bool finished() {
     const double t = sim->sim_time();
     if (!end_reason.empty()) return true;
@@ -280,6 +358,7 @@ struct SimRun::Impl {
     else if (auto c = server->exploration_complete_time_s(); c && t - *c > options.linger_after_complete_s)
       end_reason = "complete (agents still returning)";
     else if (t >= options.time_cap_s) end_reason = "time cap";
+    else if (stuck->any_stuck() && stuck->all_stuck_or_done()) end_reason = "all agents stuck or done";
     else if (t - last_progress_s > options.no_progress_limit_s) end_reason = "no progress";
     return !end_reason.empty();
   }
@@ -288,7 +367,10 @@ struct SimRun::Impl {
   // partial keyframes and link failures, the sessions it saw and how many of them were merged.
   nlohmann::json fault_response_json() const {
     uint64_t tx_failures = 0, watchdog_stops = 0, rejected_malformed = 0, rejected_stale = 0;
+    uint64_t paths_corrupted = 0, acted_on_corrupt = 0;
     for (const auto& r : robots) {
+      paths_corrupted += r.tap->tap_counters().paths_corrupted;
+      acted_on_corrupt += r.corrupt_paths_acted_on;
       const auto& c = r.agent->counters();
       tx_failures += c.link.tx_failures;
       watchdog_stops += c.follower.watchdog_stops;
@@ -307,8 +389,21 @@ struct SimRun::Impl {
           break;
         }
     }
+    nlohmann::json reboots = nlohmann::json::array();
+    for (const auto& rb : reboot_log) {
+      auto opt = [](const std::optional<double>& v) { return v ? nlohmann::json(*v) : nlohmann::json(nullptr); };
+      reboots.push_back({{"agent", rb.robot + 1},
+                         {"time_s", rb.time_s},
+                         {"session", rb.session},
+                         {"rejoined_s", opt(rb.rejoined_s)},
+                         {"merged_again_s", opt(rb.merged_s)},
+                         {"remerge_after_s", rb.merged_s ? nlohmann::json(*rb.merged_s - rb.time_s) : nlohmann::json(nullptr)}});
+    }
     const auto& asm_c = server->link().assembler_counters();
     return {{"firmware_tx_failures", tx_failures},
+            {"paths_corrupted_delivered", paths_corrupted},
+            {"corrupt_paths_acted_on", acted_on_corrupt},
+            {"reboots", reboots},
             {"firmware_watchdog_stops", watchdog_stops},
             {"firmware_paths_rejected_malformed", rejected_malformed},
             {"firmware_paths_rejected_stale", rejected_stale},
@@ -318,6 +413,12 @@ struct SimRun::Impl {
             {"server_isotp_failures", server->link().counters().isotp_failures},
             {"sessions_after_reboot", sessions_after_reboot},
             {"sessions_after_reboot_merged", merged_after_reboot}};
+  }
+
+  uint64_t path_frames_corrupted() const {
+    uint64_t n = 0;
+    for (const auto& r : robots) n += r.tap->tap_counters().frames_corrupted;
+    return n;
   }
 
   nlohmann::json firmware_json(const Robot& r) const {
@@ -338,6 +439,9 @@ struct SimRun::Impl {
             {"keyframes_dropped_queue_full", c.keyframe.dropped_queue_full},
             {"keyframe_bytes_sent", c.keyframe.bytes_sent},
             {"paths_accepted", c.follower.paths_accepted},
+            {"paths_seen_by_tap", r.tap->tap_counters().paths_seen},
+            {"server_messages_started", r.tap->tap_counters().messages_started},
+            {"server_message_frames_started", r.tap->tap_counters().frames_started},
             {"paths_rejected_malformed", c.follower.paths_rejected_malformed},
             {"paths_rejected_stale", c.follower.paths_rejected_stale},
             {"watchdog_stops", c.follower.watchdog_stops},
@@ -432,7 +536,9 @@ struct SimRun::Impl {
                    {"bus_off_scheduled", options.bus_offs.size()},
                    {"bus_off_dropped", faults.bus_off_dropped},
                    {"bus_off_refused", faults.bus_off_refused},
-                   {"reboots", options.reboots.size()}}}};
+                   {"reboots", options.reboots.size()},
+                   {"path_corruption_probability", options.path_corruption_probability},
+                   {"path_frames_corrupted", path_frames_corrupted()}}}};
     rep.extra["fault_response"] = fault_response_json();
     if (candump) {
       rep.extra["candump"] = {{"path", candump->path()}, {"frames", candump->frames()}};
@@ -446,9 +552,31 @@ struct SimRun::Impl {
     nlohmann::json robots_json = nlohmann::json::array();
     for (int i = 0; i < sim->robot_count(); ++i) {
       const auto m = sim->robot_metrics(i);
-      robots_json.push_back({{"collisions", m.collisions}, {"stuck_time_s", m.stuck_time_s}});
+      const AgentProgressState& p = stuck->state(i);
+      robots_json.push_back({{"collisions", m.collisions},
+                             {"stuck_time_s", m.stuck_time_s},
+                             {"progress", to_string(p.state)},
+                             {"stuck", p.state == AgentProgress::kStuck},
+                             {"stuck_since_s", p.state == AgentProgress::kStuck ? nlohmann::json(p.stuck_since_s) : nlohmann::json(nullptr)},
+                             {"no_progress_s", p.stuck_total_s},
+                             {"stuck_periods", p.stuck_periods},
+                             {"reaches_explorable", robots[static_cast<size_t>(i)].reaches_explorable}});
     }
     rep.extra["robots"] = robots_json;
+    rep.extra["stuck_detection"] = {{"after_s", options.stuck.after_s}, {"radius_m", options.stuck.radius_m}};
+    nlohmann::json stuck_agents = nlohmann::json::array();
+    for (int i = 0; i < stuck->agents(); ++i)
+      if (stuck->state(i).state == AgentProgress::kStuck) stuck_agents.push_back(i + 1);
+    rep.extra["stuck_agents"] = stuck_agents;
+    nlohmann::json said = problems;
+    for (int i = 0; i < stuck->agents(); ++i)
+      if (stuck->state(i).state == AgentProgress::kStuck) {
+        char text[200];
+        std::snprintf(text, sizeof(text), "agent %d is stuck: no displacement beyond %.1f m since %.0f s, and not told to stop",
+                      i + 1, options.stuck.radius_m, stuck->state(i).stuck_since_s);
+        said.push_back(text);
+      }
+    rep.extra["problems"] = said;
 
     if (!write) return out;
     out.dir = options.out_dir + "/" + options.name;

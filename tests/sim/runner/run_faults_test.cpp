@@ -1,0 +1,133 @@
+// Whole runs on small worlds with what must never go wrong: corrupt paths are never acted on, agents
+// that cannot move end the run as "stuck" instead of hanging, walled-in agents are reported as such.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <string>
+
+#include "sim/runner/sim_run.hpp"
+
+namespace muitare::sim {
+namespace {
+
+std::string out_dir(const std::string& name) {
+  auto dir = std::filesystem::temp_directory_path() / ("muitare-runf-" + name + "-" + std::to_string(::getpid()));
+  std::filesystem::remove_all(dir);
+  return dir.string();
+}
+
+RunOptions small_run(const std::string& name, int agents, double cap_s) {
+  RunOptions o;
+  o.scenario.world = "rooms";
+  o.scenario.robots = agents;
+  o.scenario.seed = 3;
+  o.time_cap_s = cap_s;
+  o.out_dir = out_dir(name);
+  o.name = "run";
+  o.progress = false;
+  o.write_map = false;
+  return o;
+}
+
+bool mentions(const nlohmann::json& problems, const std::string& word) {
+  for (const auto& p : problems)
+    if (p.get<std::string>().find(word) != std::string::npos) return true;
+  return false;
+}
+
+// 10 % frame loss and paths corrupted on their way in: every corrupted path that reached a robot is
+// rejected (CRC), none is followed, and the robots still explore.
+TEST(RunFaults, NoRobotActsOnACorruptPath) {
+  RunOptions o = small_run("corrupt", 2, 30);
+  o.faults.loss_probability = 0.1;
+  o.path_corruption_probability = 0.3;
+  const RunOutcome out = run_simulation(o);
+  for (const auto& p : out.problems) ADD_FAILURE() << p;
+  const auto& fr = out.report.extra["fault_response"];
+  const auto delivered = fr["paths_corrupted_delivered"].get<uint64_t>();
+  EXPECT_GE(delivered, 3u) << "the test must corrupt some paths to mean something";
+  EXPECT_EQ(fr["corrupt_paths_acted_on"].get<uint64_t>(), 0u);
+  EXPECT_GE(fr["firmware_paths_rejected_malformed"].get<uint64_t>(), delivered) << "each one rejected";
+  EXPECT_GT(out.report.extra["faults_injected"]["lost"].get<uint64_t>(), 50u);
+  uint64_t accepted = 0;
+  for (const auto& f : out.report.firmware) accepted += f["paths_accepted"].get<uint64_t>();
+  EXPECT_GT(accepted, 5u) << "the intact paths are followed";
+  ASSERT_TRUE(out.report.explored_volume_m3 && out.report.explorable_volume_m3);
+  EXPECT_GT(*out.report.explored_volume_m3, 0.25 * *out.report.explorable_volume_m3);
+}
+
+// The bus goes off for good after a second: no agent gets a path, none moves; the run ends as stuck
+// long before its time cap, and the report names the agents.
+TEST(RunFaults, AgentsThatCannotMoveEndTheRunAsStuck) {
+  RunOptions o = small_run("stuck", 2, 600);
+  o.bus_offs.push_back({1.0, 5000.0});
+  o.stuck.after_s = 20;
+  const RunOutcome out = run_simulation(o);
+  for (const auto& p : out.problems) ADD_FAILURE() << p;
+  const auto& r = out.report;
+  EXPECT_EQ(r.end_reason, "all agents stuck or done");
+  EXPECT_LT(r.sim_time_s, 30.0);
+  EXPECT_EQ(r.extra["stuck_agents"].size(), 2u);
+  for (const auto& robot : r.extra["robots"]) {
+    EXPECT_EQ(robot["progress"], "stuck");
+    EXPECT_TRUE(robot["stuck"].get<bool>());
+    EXPECT_GE(robot["no_progress_s"].get<double>(), 20.0);
+  }
+  EXPECT_TRUE(mentions(r.extra["problems"], "stuck"));
+  std::ifstream in(out.dir + "/summary.json");
+  const auto j = nlohmann::json::parse(in);
+  EXPECT_EQ(j["end_reason"], "all agents stuck or done");
+  EXPECT_EQ(j["extra"]["stuck_agents"][0], 1);
+}
+
+std::string write_file(const std::string& name, const std::string& text) {
+  const auto path = std::filesystem::temp_directory_path() / (name + std::to_string(::getpid()));
+  std::ofstream(path) << text;
+  return path.string();
+}
+
+// An axis-aligned box (sides and top) as OBJ faces, vertices numbered from `base` + 1.
+std::string obj_box(int& base, double x0, double y0, double x1, double y1, double h) {
+  std::string s;
+  for (double z : {0.0, h})
+    for (auto [x, y] : {std::pair{x0, y0}, {x1, y0}, {x1, y1}, {x0, y1}})
+      s += "v " + std::to_string(x) + " " + std::to_string(y) + " " + std::to_string(z) + "\n";
+  const int b = base;
+  auto f = [&](int i, int j, int k) {
+    s += "f " + std::to_string(b + i) + " " + std::to_string(b + j) + " " + std::to_string(b + k) + "\n";
+  };
+  f(5, 6, 7), f(5, 7, 8);              // top
+  f(1, 2, 6), f(1, 6, 5), f(2, 3, 7), f(2, 7, 6);  // sides
+  f(3, 4, 8), f(3, 8, 7), f(4, 1, 5), f(4, 5, 8);
+  base += 8;
+  return s;
+}
+
+// A 40 m x 40 m yard with a closed 6 m x 6 m pen of 3 m walls in its middle, the robot inside: the
+// explorable space is the yard, which it cannot reach. The run ends by itself and says why.
+TEST(RunFaults, AWalledInAgentIsReported) {
+  std::string obj = "v 0 0 0\nv 40 0 0\nv 40 40 0\nv 0 40 0\nf 1 2 3\nf 1 3 4\n";
+  int base = 4;
+  obj += obj_box(base, 17.0, 17.0, 23.0, 17.3, 3.0);
+  obj += obj_box(base, 17.0, 22.7, 23.0, 23.0, 3.0);
+  obj += obj_box(base, 17.0, 17.3, 17.3, 22.7, 3.0);
+  obj += obj_box(base, 22.7, 17.3, 23.0, 22.7, 3.0);
+  RunOptions o = small_run("walled", 1, 400);
+  o.scenario.world = "mesh:" + write_file("muitare-walled.obj", obj);
+  o.scenario.explicit_starts = {{20.0, 20.0, 0.0, 0.0}};
+  o.stuck.after_s = 30;
+  const RunOutcome out = run_simulation(o);
+  for (const auto& p : out.problems) ADD_FAILURE() << p;
+  const auto& r = out.report;
+  EXPECT_FALSE(r.extra["robots"][0]["reaches_explorable"].get<bool>());
+  EXPECT_TRUE(mentions(r.extra["problems"], "walled in")) << r.extra["problems"].dump();
+  EXPECT_LT(r.sim_time_s, 400.0) << "the run ends by itself: " << r.end_reason;
+  ASSERT_TRUE(r.explored_volume_m3 && r.explorable_volume_m3);
+  EXPECT_LT(*r.explored_volume_m3, 0.2 * *r.explorable_volume_m3);
+  std::filesystem::remove(o.scenario.world.substr(5));
+}
+
+}  // namespace
+}  // namespace muitare::sim
