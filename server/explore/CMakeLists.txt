@@ -6,6 +6,7 @@ add_library(muitare_explore
   world/grid_alignment.cpp
   graph/graph.cpp
   graph/nav_graph.cpp
+  graph/incremental_nav_graph.cpp
   local/occlusion_grid.cpp
   local/set_cover.cpp
   local/open_path_tsp.cpp

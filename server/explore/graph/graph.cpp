@@ -4,19 +4,19 @@
 
 namespace muitare::explore {
 
+// Only the nodes the last search touched are cleared; a grown graph (the nav graph between plans) only
+// appends fresh entries, so repeated searches cost what they visit, not the graph's size.
 void DijkstraSearch::reset(int n) {
-  if (static_cast<int>(dist_.size()) != n) {
-    dist_.assign(n, kInfCost);
-    parent_.assign(n, -1);
-    is_target_.assign(n, 0);
-    touched_.clear();
-    return;
-  }
   for (int v : touched_) {
-    dist_[v] = kInfCost;
-    parent_[v] = -1;
+    if (v < static_cast<int>(dist_.size())) {
+      dist_[v] = kInfCost;
+      parent_[v] = -1;
+    }
   }
   touched_.clear();
+  dist_.resize(n, kInfCost);
+  parent_.resize(n, -1);
+  is_target_.resize(n, 0);
 }
 
 std::vector<int> DijkstraSearch::path_to(int node) const {
@@ -48,6 +48,7 @@ std::vector<int> astar(const Graph& g, int source, int goal, float* length) {
     if (u == goal) break;
     for (int e = g.offsets[u]; e < g.offsets[u + 1]; ++e) {
       const int v = g.targets[e];
+      if (v < 0) continue;
       const float nd = dist[u] + g.costs[e];
       if (nd < dist[v]) {
         dist[v] = nd;

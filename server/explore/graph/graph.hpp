@@ -4,6 +4,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <algorithm>
 #include <functional>
 #include <limits>
 #include <queue>
@@ -15,7 +16,7 @@ namespace muitare::explore {
 struct Graph {
   std::vector<Eigen::Vector3f> pos;  // node positions in M
   std::vector<int> offsets{0};       // edges of node i: [offsets[i], offsets[i+1])
-  std::vector<int> targets;
+  std::vector<int> targets;          // < 0: an unused edge slot (the nav graph keeps 8 slots per node)
   std::vector<float> costs;          // >= Euclidean length of the edge
   int size() const { return static_cast<int>(pos.size()); }
 };
@@ -39,6 +40,7 @@ class DijkstraSearch {
   std::vector<int> path_to(int node) const;
 
  private:
+  using Item = std::pair<float, int>;
   void reset(int n);
   void label(int v, float d, int p) {
     if (dist_[v] == kInfCost) touched_.push_back(v);
@@ -49,6 +51,7 @@ class DijkstraSearch {
   std::vector<int> parent_;
   std::vector<int> touched_;
   std::vector<char> is_target_;
+  std::vector<Item> heap_;  // the open list (a binary min-heap), kept to reuse its storage
 };
 
 // A* from source to goal; returns the node ids (empty if unreachable) and the length.
@@ -67,13 +70,14 @@ void DijkstraSearch::run(const Graph& g, int source, Allowed allowed, float max_
     }
   }
   const bool stop_on_targets = remaining > 0;
-  using Item = std::pair<float, int>;
-  std::priority_queue<Item, std::vector<Item>, std::greater<Item>> open;
+  const auto later = std::greater<Item>();
+  heap_.clear();
   label(source, 0.f, -1);
-  open.push({0.f, source});
-  while (!open.empty()) {
-    const auto [d, u] = open.top();
-    open.pop();
+  heap_.push_back({0.f, source});
+  while (!heap_.empty()) {
+    std::pop_heap(heap_.begin(), heap_.end(), later);
+    const auto [d, u] = heap_.back();
+    heap_.pop_back();
     if (d > dist_[u]) continue;
     if (is_target_[u]) {
       is_target_[u] = 0;
@@ -81,10 +85,12 @@ void DijkstraSearch::run(const Graph& g, int source, Allowed allowed, float max_
     }
     for (int e = g.offsets[u]; e < g.offsets[u + 1]; ++e) {
       const int v = g.targets[e];
+      if (v < 0) continue;
       const float nd = d + g.costs[e];
       if (nd >= dist_[v] || nd > max_cost || !allowed(v)) continue;
       label(v, nd, u);
-      open.push({nd, v});
+      heap_.push_back({nd, v});
+      std::push_heap(heap_.begin(), heap_.end(), later);
     }
   }
   for (int t : targets) {

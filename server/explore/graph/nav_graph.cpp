@@ -3,104 +3,123 @@
 #include <algorithm>
 #include <cmath>
 #include <numeric>
+#include <tuple>
 
 namespace muitare::explore {
 
 namespace {
-uint64_t column_key(int ix, int iy) { return pack_key({ix, iy, 0}); }
 constexpr double kBridgeGapM = 1.0;
+// Slot order: the 8 neighbouring directions.
+constexpr int kDirs[NavGraph::kSlots][2] = {{-1, -1}, {-1, 0}, {-1, 1}, {0, -1}, {0, 1}, {1, -1}, {1, 0}, {1, 1}};
 
 int floor_div(int a, int b) { return a >= 0 ? a / b : -((-a + b - 1) / b); }
+}  // namespace
 
-// The level of column (ix, iy) closest in height to z within max_dz, as a node id; -1 if none.
-int level_near(const NavGraph& nav, const WorldModel& world, int ix, int iy, float z, float max_dz) {
-  auto it = nav.first_node.find(column_key(ix, iy));
-  if (it == nav.first_node.end()) return -1;
-  const WorldModel::Column* c = world.column(ix, iy);
+NavEdgeRule::NavEdgeRule(const ExploreConfig& cfg)
+    : res(cfg.column_size_m),
+      step(static_cast<float>(cfg.max_step_m)),
+      slope_tan(static_cast<float>(std::tan(cfg.max_slope_deg * M_PI / 180.0))),
+      penalty(static_cast<float>(cfg.obstacle_penalty_m)),
+      clear(static_cast<float>(cfg.clearance_m)),
+      max_gap(std::max(1, static_cast<int>(std::lround(kBridgeGapM / cfg.column_size_m)))) {
+  for (int dx = -1; dx <= 1; ++dx)
+    for (int dy = -1; dy <= 1; ++dy) reach.emplace_back(dx, dy);
+  for (int k = 2; k <= max_gap + 1; ++k) {
+    reach.emplace_back(k, 0);
+    reach.emplace_back(-k, 0);
+    reach.emplace_back(0, k);
+    reach.emplace_back(0, -k);
+  }
+}
+
+int NavGraph::level_near(int cx, int cy, float z, float max_dz) const {
+  const Levels* l = levels.find(cx, cy);
+  if (l == nullptr || l->count == 0) return -1;
   int best = -1;
   float best_dz = max_dz;
-  for (size_t k = 0; k < c->ground.size(); ++k) {
-    const float dz = std::abs(c->ground[k].z - z);
+  for (int k = 0; k < l->count; ++k) {
+    const float dz = std::abs(graph.pos[l->first + k].z() - z);
     if (dz <= best_dz) {
       best_dz = dz;
-      best = it->second + static_cast<int>(k);
+      best = l->first + k;
     }
   }
   return best;
 }
-}  // namespace
+
+bool compute_node_edges(NavGraph& nav, const WorldModel& world, const NavEdgeRule& rule, int u) {
+  const float z = nav.graph.pos[u].z();
+  const int ux = nav.ix[u], uy = nav.iy[u];
+  bool changed = false;
+  for (int s = 0; s < NavGraph::kSlots; ++s) {
+    const int dx = kDirs[s][0], dy = kDirs[s][1];
+    const float dist = static_cast<float>(rule.res * std::sqrt(double(dx * dx + dy * dy)));
+    const float max_dz = std::max(rule.step, rule.slope_tan * dist);
+    int v = nav.level_near(ux + dx, uy + dy, z, max_dz);
+    float len = dist;
+    if (v >= 0 && dx != 0 && dy != 0) {
+      // No corner squeezing: both orthogonal neighbours must be traversable at this height.
+      if (nav.level_near(ux + dx, uy, z, max_dz) < 0 || nav.level_near(ux, uy + dy, z, max_dz) < 0) v = -1;
+    }
+    for (int gap = 1; v < 0 && (dx == 0 || dy == 0) && gap <= rule.max_gap; ++gap) {
+      // A ring gap: bridge never-observed columns.
+      if (WorldModel::observed_near(world.column(ux + gap * dx, uy + gap * dy), z, 1.5f, rule.clear)) break;
+      len = (gap + 1) * dist;
+      v = nav.level_near(ux + (gap + 1) * dx, uy + (gap + 1) * dy, z, std::max(rule.step, rule.slope_tan * len));
+    }
+    float cost = 0;
+    if (v >= 0) {
+      const float dz = nav.graph.pos[v].z() - z;
+      cost = std::sqrt(len * len + dz * dz);
+      if (nav.near_obstacle[v]) cost += rule.penalty;
+    }
+    const int e = NavGraph::kSlots * u + s;
+    if (nav.graph.targets[e] != v || nav.graph.costs[e] != cost) {
+      nav.graph.targets[e] = v;
+      nav.graph.costs[e] = cost;
+      changed = true;
+    }
+  }
+  return changed;
+}
 
 NavGraph build_nav_graph(const WorldModel& world) {
   const ExploreConfig& cfg = world.config();
   NavGraph nav;
   nav.res = cfg.column_size_m;
   const double res = cfg.column_size_m;
-  // Lidar ring gaps on the ground: up to this many never-observed columns in a row are bridged.
-  const int max_gap = std::max(1, static_cast<int>(std::lround(kBridgeGapM / res)));
-  // Nodes, in a deterministic order (sorted column keys) so that ids and results do not depend on hashing.
-  std::vector<uint64_t> keys;
-  keys.reserve(world.columns().size());
-  for (const auto& [key, c] : world.columns()) {
-    if (!c.ground.empty()) keys.push_back(key);
-  }
-  std::sort(keys.begin(), keys.end());
-  std::vector<const WorldModel::Column*> node_column;
-  std::vector<int> node_level;
-  for (uint64_t key : keys) {
-    const WorldModel::Column& c = world.columns().at(key);
+  // Nodes in the order of their packed column keys (x, then y; levels by height), as before the incremental
+  // graph: the planners break ties by node id, so this keeps from-scratch plans what they were.
+  std::vector<std::pair<uint64_t, const WorldModel::Column*>> columns;
+  columns.reserve(world.column_count());
+  world.for_each_column([&](int cx, int cy, const WorldModel::Column& c) {
+    if (!c.ground.empty()) columns.emplace_back(pack_key({cx, cy, 0}), &c);
+  });
+  std::sort(columns.begin(), columns.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
+  for (const auto& [key, cp] : columns) {
+    const WorldModel::Column& c = *cp;
     const Index3 ci = unpack_key(key);
-    nav.first_node[key] = nav.graph.size();
-    nav.level_count[key] = static_cast<int>(c.ground.size());
-    for (size_t k = 0; k < c.ground.size(); ++k) {
-      nav.graph.pos.emplace_back(static_cast<float>((ci.x + 0.5) * res), static_cast<float>((ci.y + 0.5) * res),
-                                 c.ground[k].z);
-      nav.ix.push_back(ci.x);
-      nav.iy.push_back(ci.y);
-      nav.frontier.push_back(c.ground[k].frontier ? 1 : 0);
-      node_column.push_back(&c);
-      node_level.push_back(static_cast<int>(k));
+    const int cx = ci.x, cy = ci.y;
+    NavGraph::Levels& l = nav.levels.get(cx, cy);
+    l.first = nav.graph.size();
+    l.count = static_cast<int>(c.ground.size());
+    for (const WorldModel::GroundLevel& g : c.ground) {
+      nav.graph.pos.emplace_back(static_cast<float>((cx + 0.5) * res), static_cast<float>((cy + 0.5) * res), g.z);
+      nav.ix.push_back(cx);
+      nav.iy.push_back(cy);
+      nav.frontier.push_back(g.frontier ? 1 : 0);
+      nav.near_obstacle.push_back(g.near_obstacle ? 1 : 0);
+      nav.alive.push_back(1);
     }
   }
   const int n = nav.graph.size();
-  const float step = static_cast<float>(cfg.max_step_m);
-  const float slope = static_cast<float>(std::tan(cfg.max_slope_deg * M_PI / 180.0));
-  const float penalty = static_cast<float>(cfg.obstacle_penalty_m);
-  const float clear = static_cast<float>(cfg.clearance_m);
-  nav.graph.offsets.assign(1, 0);
-  nav.graph.offsets.reserve(n + 1);
-  for (int u = 0; u < n; ++u) {
-    const float z = nav.graph.pos[u].z();
-    for (int dx = -1; dx <= 1; ++dx) {
-      for (int dy = -1; dy <= 1; ++dy) {
-        if (dx == 0 && dy == 0) continue;
-        const float dist = static_cast<float>(res * std::sqrt(double(dx * dx + dy * dy)));
-        const float max_dz = std::max(step, slope * dist);
-        int v = level_near(nav, world, nav.ix[u] + dx, nav.iy[u] + dy, z, max_dz);
-        float len = dist;
-        if (v >= 0 && dx != 0 && dy != 0) {
-          // No corner squeezing: both orthogonal neighbours must be traversable at this height.
-          if (level_near(nav, world, nav.ix[u] + dx, nav.iy[u], z, max_dz) < 0 ||
-              level_near(nav, world, nav.ix[u], nav.iy[u] + dy, z, max_dz) < 0)
-            v = -1;
-        }
-        for (int gap = 1; v < 0 && (dx == 0 || dy == 0) && gap <= max_gap; ++gap) {
-          // A ring gap: bridge never-observed columns.
-          if (WorldModel::observed_near(world.column(nav.ix[u] + gap * dx, nav.iy[u] + gap * dy), z, 1.5f, clear))
-            break;
-          len = (gap + 1) * dist;
-          v = level_near(nav, world, nav.ix[u] + (gap + 1) * dx, nav.iy[u] + (gap + 1) * dy, z,
-                         std::max(step, slope * len));
-        }
-        if (v < 0) continue;
-        const float dz = nav.graph.pos[v].z() - z;
-        float cost = std::sqrt(len * len + dz * dz);
-        if (node_column[v]->ground[node_level[v]].near_obstacle) cost += penalty;
-        nav.graph.targets.push_back(v);
-        nav.graph.costs.push_back(cost);
-      }
-    }
-    nav.graph.offsets.push_back(static_cast<int>(nav.graph.targets.size()));
-  }
+  nav.live = n;
+  nav.graph.offsets.resize(n + 1);
+  for (int u = 0; u <= n; ++u) nav.graph.offsets[u] = NavGraph::kSlots * u;
+  nav.graph.targets.assign(static_cast<size_t>(NavGraph::kSlots) * n, -1);
+  nav.graph.costs.assign(static_cast<size_t>(NavGraph::kSlots) * n, 0.f);
+  const NavEdgeRule rule(cfg);
+  for (int u = 0; u < n; ++u) compute_node_edges(nav, world, rule, u);
   return nav;
 }
 
@@ -114,12 +133,11 @@ int NavGraph::find_node(const Eigen::Vector3d& p, double below, double above, in
     for (int dx = -r; dx <= r; ++dx) {
       for (int dy = -r; dy <= r; ++dy) {
         if (std::max(std::abs(dx), std::abs(dy)) != r) continue;
-        const uint64_t key = column_key(cx + dx, cy + dy);
-        auto it = first_node.find(key);
-        if (it == first_node.end()) continue;
-        const int count = level_count.at(key);
-        for (int k = 0; k < count; ++k) {
-          const int v = it->second + k;
+        if (!index_in_range({cx + dx, cy + dy, 0})) continue;
+        const Levels* l = levels.find(cx + dx, cy + dy);
+        if (l == nullptr) continue;
+        for (int k = 0; k < l->count; ++k) {
+          const int v = l->first + k;
           const double dz = graph.pos[v].z() - p.z();
           if (dz < -below || dz > above) continue;
           const double d = (graph.pos[v].cast<double>() - p).norm();
@@ -132,6 +150,13 @@ int NavGraph::find_node(const Eigen::Vector3d& p, double below, double above, in
     }
   }
   return best;
+}
+
+bool better_representative(const NavGraph& nav, int a, double da, int b, double db) {
+  if (b < 0) return true;
+  if (da != db) return da < db;
+  return std::make_tuple(nav.ix[a], nav.iy[a], nav.graph.pos[a].z()) <
+         std::make_tuple(nav.ix[b], nav.iy[b], nav.graph.pos[b].z());
 }
 
 Roadmap build_roadmap(const NavGraph& nav, int block_cells) {
@@ -151,7 +176,7 @@ Roadmap build_roadmap(const NavGraph& nav, int block_cells) {
   for (int u = 0; u < n; ++u) {
     for (int e = g.offsets[u]; e < g.offsets[u + 1]; ++e) {
       const int v = g.targets[e];
-      if (same_block(u, v)) {
+      if (v >= 0 && same_block(u, v)) {
         const int a = find(u), b = find(v);
         if (a != b) uf[std::max(a, b)] = std::min(a, b);
       }
@@ -163,6 +188,7 @@ Roadmap build_roadmap(const NavGraph& nav, int block_cells) {
   std::vector<Eigen::Vector3d> centroid;
   std::vector<int> members;
   for (int u = 0; u < n; ++u) {
+    if (!nav.alive[u]) continue;
     const int r = find(u);
     if (patch_of_root[r] < 0) {
       patch_of_root[r] = static_cast<int>(centroid.size());
@@ -180,8 +206,9 @@ Roadmap build_roadmap(const NavGraph& nav, int block_cells) {
   std::vector<double> best(m, 1e300);
   for (int u = 0; u < n; ++u) {
     const int p = rm.node_of_fine[u];
+    if (p < 0) continue;
     const double d = (g.pos[u].cast<double>() - centroid[p]).squaredNorm();
-    if (d < best[p]) {
+    if (better_representative(nav, u, d, rm.fine_rep[p], best[p])) {
       best[p] = d;
       rm.fine_rep[p] = u;
     }
@@ -191,7 +218,9 @@ Roadmap build_roadmap(const NavGraph& nav, int block_cells) {
   // Edges between patches joined by a traversability edge; cost = distance between representatives.
   std::vector<std::pair<int, int>> pairs;
   for (int u = 0; u < n; ++u) {
+    if (rm.node_of_fine[u] < 0) continue;
     for (int e = g.offsets[u]; e < g.offsets[u + 1]; ++e) {
+      if (g.targets[e] < 0) continue;
       const int a = rm.node_of_fine[u], b = rm.node_of_fine[g.targets[e]];
       if (a != b) pairs.emplace_back(a, b);
     }

@@ -2,42 +2,76 @@
 // 8 neighbouring columns when the height change respects the step and slope limits (diagonals only when
 // both orthogonal columns are traversable too, so paths do not squeeze between two corners), and across
 // one never-observed column (lidar ring gaps on the ground) when the column beyond matches.
-// Rebuilt from the world model before each plan (O(ground columns)).
+// build_nav_graph() builds it from scratch; IncrementalNavGraph (incremental_nav_graph.hpp) keeps one up
+// to date between plans and gives the same graph (tested).
 #pragma once
 
 #include <Eigen/Core>
-#include <unordered_map>
 #include <vector>
 
 #include "server/explore/graph/graph.hpp"
+#include "server/explore/world/tiled_grid.hpp"
 #include "server/explore/world/world_model.hpp"
 
 namespace muitare::explore {
 
 struct NavGraph {
+  // Edge slots per node, one per neighbouring direction: node u's edges are [kSlots u, kSlots (u + 1)) of
+  // graph.targets / graph.costs, an unused slot has target -1 (so a node's edges change in place).
+  static constexpr int kSlots = 8;
   Graph graph;
   std::vector<int> ix, iy;          // column of each node
   std::vector<char> frontier;       // the ground level is a frontier
-  std::unordered_map<uint64_t, int> first_node;  // column key -> id of its lowest level; levels are consecutive
-  std::unordered_map<uint64_t, int> level_count;
+  std::vector<char> near_obstacle;  // a neighbouring column has an obstacle in the clearance band
+  // 0: a freed node id (its column changed its levels): no edges, never found or reached. Ids are stable
+  // between incremental updates, so freed ones stay until a compaction renumbers the graph.
+  std::vector<char> alive;
+  struct Levels {
+    int first = -1;  // id of the column's lowest level; its levels are consecutive ids, sorted by height
+    int count = 0;
+  };
+  TiledGrid<Levels> levels;
   double res = 1;
+  int live = 0;  // alive nodes
 
+  int live_nodes() const { return live; }
   // The node under p (ground in [p.z - below, p.z + above]) in p's column or, failing that, the nearest such
   // node within radius_cells columns. -1 if none.
   int find_node(const Eigen::Vector3d& p, double below, double above, int radius_cells) const;
+  // The level of column (ix, iy) closest in height to z within max_dz (ties: the higher), -1 if none.
+  int level_near(int ix, int iy, float z, float max_dz) const;
 };
+
+// The edge rule's limits, from the config (max_step_m, max_slope_deg, obstacle_penalty_m, clearance_m).
+struct NavEdgeRule {
+  explicit NavEdgeRule(const ExploreConfig& cfg);
+  double res;
+  float step, slope_tan, penalty, clear;
+  int max_gap;  // never-observed columns bridged in a row (ring gaps)
+  // Column offsets whose data an edge of a node reads (3 x 3 and the bridge lines): a change in a column
+  // changes the edges of the nodes in the columns at these offsets from it (the set is symmetric).
+  std::vector<std::pair<int, int>> reach;
+};
+
+// Recomputes the kSlots edges of node u from the nodes of its neighbouring columns (levels, heights,
+// near_obstacle) and, for bridges, the world's observations. Returns whether any slot changed.
+bool compute_node_edges(NavGraph& nav, const WorldModel& world, const NavEdgeRule& rule, int u);
 
 NavGraph build_nav_graph(const WorldModel& world);
 
 // The roadmap for global planning: one node per connected patch of the traversability graph inside a block
 // of block_cells x block_cells columns (so floors and ramps stay separate nodes), placed at the patch's
-// member nearest its centroid; an edge wherever a traversability edge joins two patches.
+// member nearest its centroid (ties: the smallest (x, y, z), so the choice does not depend on node ids); an
+// edge wherever a traversability edge joins two patches, costing the distance between the two.
 struct Roadmap {
   Graph graph;
-  std::vector<int> fine_rep;      // roadmap node -> representative traversability node
-  std::vector<int> node_of_fine;  // traversability node -> roadmap node
+  std::vector<int> fine_rep;      // roadmap node -> representative traversability node (-1: a freed node)
+  std::vector<int> node_of_fine;  // traversability node -> roadmap node (-1: a freed traversability node)
 };
 
 Roadmap build_roadmap(const NavGraph& nav, int block_cells);
+
+// Whether fine node a is a better patch representative than b at squared distances da, db to the centroid.
+bool better_representative(const NavGraph& nav, int a, double da, int b, double db);
 
 }  // namespace muitare::explore

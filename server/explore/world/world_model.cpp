@@ -7,7 +7,6 @@
 namespace muitare::explore {
 
 namespace {
-uint64_t column_key(int ix, int iy) { return pack_key({ix, iy, 0}); }
 // A frontier is at the rim of a ground patch: at least this many of the 8 neighbouring columns are ground
 // at about its height (a corridor seen at an angle leaves strips only two columns wide, so not more).
 constexpr int kMinGroundNeighbours = 2;
@@ -33,10 +32,7 @@ bool WorldModel::excluded(const Eigen::Vector3f& p) const {
   return false;
 }
 
-WorldModel::WorldModel(const ExploreConfig& config) : config_(config), sensor_height_m_(config.sensor_height_m) {
-  columns_.reserve(1 << 14);
-  voxel_index_.reserve(1 << 14);
-}
+WorldModel::WorldModel(const ExploreConfig& config) : config_(config), sensor_height_m_(config.sensor_height_m) {}
 
 size_t WorldModel::add_scan(const Eigen::Isometry3d& T_M_S, std::span<const Eigen::Vector3f> points_S) {
   if (!T_M_S.matrix().allFinite()) return points_S.size();
@@ -93,34 +89,46 @@ size_t WorldModel::add_scan(const Eigen::Isometry3d& T_M_S, std::span<const Eige
       for (int dy = -n; dy <= n; ++dy) {
         const double ddx = (cx + dx + 0.5) * res - origin.x(), ddy = (cy + dy + 0.5) * res - origin.y();
         if (ddx * ddx + ddy * ddy > r * r) continue;
-        const uint64_t key = column_key(cx + dx, cy + dy);
-        Column& c = columns_[key];
+        Column& c = columns_.get(cx + dx, cy + dy);
         c.fill_z = zg;
         c.has_fill = true;
-        mark_dirty(key, c);
+        mark_dirty(cx + dx, cy + dy, c);
       }
     }
   }
   return dropped;
 }
 
-void WorldModel::mark_dirty(uint64_t key, Column& c) {
+void WorldModel::mark_dirty(int ix, int iy, Column& c) {
   if (!c.dirty) {
     c.dirty = true;
-    dirty_.push_back(key);
+    dirty_.push_back({ix, iy});
   }
 }
 
+void WorldModel::log_change(int ix, int iy, Column& c) {
+  if (!c.logged) {
+    c.logged = true;
+    changed_.push_back({ix, iy});
+  }
+}
+
+std::vector<WorldModel::ColumnIndex> WorldModel::take_changed_columns() {
+  for (const ColumnIndex& ci : changed_) columns_.find(ci.ix, ci.iy)->logged = false;
+  std::vector<ColumnIndex> out;
+  out.swap(changed_);
+  return out;
+}
+
 void WorldModel::insert_ground_point(int ix, int iy, float z) {
-  const uint64_t key = column_key(ix, iy);
-  Column& c = columns_[key];
+  Column& c = columns_.get(ix, iy);
   const int iz = static_cast<int>(std::floor(z / config_.ground_bin_m));
   auto it = std::lower_bound(c.bins.begin(), c.bins.end(), iz, [](const ZBin& b, int v) { return b.iz < v; });
   if (it == c.bins.end() || it->iz != iz) {
     it = c.bins.insert(it, ZBin{iz, z, z, 0});
-    mark_dirty(key, c);
+    mark_dirty(ix, iy, c);
   }
-  if (z < it->z_min || z > it->z_max) mark_dirty(key, c);
+  if (z < it->z_min || z > it->z_max) mark_dirty(ix, iy, c);
   it->z_min = std::min(it->z_min, z);
   it->z_max = std::max(it->z_max, z);
   ++it->count;
@@ -131,18 +139,18 @@ void WorldModel::insert_surface_point(const Eigen::Vector3f& p, float range) {
   const Index3 vi{static_cast<int>(std::floor(p.x() / res)), static_cast<int>(std::floor(p.y() / res)),
                   static_cast<int>(std::floor(p.z() / res))};
   if (!index_in_range(vi)) return;
-  auto [it, inserted] = voxel_index_.try_emplace(pack_key(vi), static_cast<uint32_t>(voxels_.size()));
+  const auto [id, inserted] = voxel_index_.try_emplace(pack_key(vi), static_cast<uint32_t>(voxels_.size()));
   if (inserted) {
     SurfaceVoxel v;
     v.z_min = v.z_max = p.z();
     v.cell = cell_key(p.cast<double>());
     voxels_.push_back(v);
-    cell_voxels_[v.cell].push_back(it->second);
+    cell_voxels_[v.cell].push_back(*id);
     CellCounts& cc = cells_[v.cell];
     ++cc.surface;
     ++cc.uncovered;
   }
-  SurfaceVoxel& v = voxels_[it->second];
+  SurfaceVoxel& v = voxels_[*id];
   v.sum += p;
   ++v.count;
   v.z_min = std::min(v.z_min, p.z());
@@ -240,11 +248,15 @@ void WorldModel::recompute_flags(int ix, int iy, Column& c) {
         }
       }
     }
-    g.near_obstacle = near_obstacle;
+    if (near_obstacle != g.near_obstacle) {
+      g.near_obstacle = near_obstacle;
+      log_change(ix, iy, c);
+    }
     if (frontier != g.frontier) {
       const Eigen::Vector3d p((ix + 0.5) * res, (iy + 0.5) * res, g.z);
       cells_[cell_key(p)].frontiers += frontier ? 1 : -1;
       g.frontier = frontier;
+      log_change(ix, iy, c);
     }
   }
 }
@@ -253,40 +265,35 @@ void WorldModel::update() {
   if (dirty_.empty()) return;
   const double res = config_.column_size_m;
   const int reach = std::max(2, static_cast<int>(std::lround(kFrontierDepthM / res)));
-  std::vector<uint64_t> affected;
-  affected.reserve(dirty_.size() * 4);
-  for (uint64_t key : dirty_) {
-    Column& c = columns_[key];
+  // 1. Ground levels of the touched columns (their frontier flags leave the cell counts until step 2).
+  for (const ColumnIndex& ci : dirty_) {
+    Column& c = *columns_.find(ci.ix, ci.iy);
     c.dirty = false;
-    const Index3 ci = unpack_key(key);
     for (const GroundLevel& g : c.ground) {
       if (g.frontier) {
-        const Eigen::Vector3d p((ci.x + 0.5) * res, (ci.y + 0.5) * res, g.z);
+        const Eigen::Vector3d p((ci.ix + 0.5) * res, (ci.iy + 0.5) * res, g.z);
         --cells_[cell_key(p)].frontiers;
       }
     }
     recompute_ground(c);
+    log_change(ci.ix, ci.iy, c);
+  }
+  // 2. Flags of every column whose flags read a touched column: the 3 x 3 neighbourhood (ground neighbours,
+  // obstacles) and the frontier look-ahead lines. Each once (stamp); the order does not matter, as flags
+  // read only the neighbours' bins and ground levels, which step 1 finished.
+  ++update_count_;
+  for (const ColumnIndex& ci : dirty_) {
     for (int dx = -reach; dx <= reach; ++dx) {
       for (int dy = -reach; dy <= reach; ++dy) {
-        if (dx == 0 || dy == 0 || std::abs(dx) <= 1 || std::abs(dy) <= 1)
-          affected.push_back(column_key(ci.x + dx, ci.y + dy));
+        if (!(dx == 0 || dy == 0 || std::abs(dx) <= 1 || std::abs(dy) <= 1)) continue;
+        Column* c = columns_.find(ci.ix + dx, ci.iy + dy);
+        if (c == nullptr || c->flags_stamp == update_count_) continue;
+        c->flags_stamp = update_count_;
+        recompute_flags(ci.ix + dx, ci.iy + dy, *c);
       }
     }
   }
   dirty_.clear();
-  std::sort(affected.begin(), affected.end());
-  affected.erase(std::unique(affected.begin(), affected.end()), affected.end());
-  for (uint64_t key : affected) {
-    auto it = columns_.find(key);
-    if (it == columns_.end()) continue;
-    const Index3 ci = unpack_key(key);
-    recompute_flags(ci.x, ci.y, it->second);
-  }
-}
-
-const WorldModel::Column* WorldModel::column(int ix, int iy) const {
-  auto it = columns_.find(column_key(ix, iy));
-  return it == columns_.end() ? nullptr : &it->second;
 }
 
 const std::vector<uint32_t>* WorldModel::cell_voxels(uint64_t cell) const {

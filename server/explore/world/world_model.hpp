@@ -7,6 +7,8 @@
 // Why columns of height bins and not OctoMap: a ground robot needs the surface height and the free height
 // above it, which a sorted bin list per column gives directly, and insertion is one hash lookup per point
 // (no ray casting), which keeps keyframe replay on a merge fast (figures in docs/explore.md).
+// Storage is flat (tiled grids, open addressing; see tiled_grid.hpp) and update() works only on what the
+// scans touched; it logs the columns it changed for the incremental traversability graph.
 #pragma once
 
 #include <Eigen/Geometry>
@@ -16,6 +18,8 @@
 #include <vector>
 
 #include "server/explore/explore_config.hpp"
+#include "server/explore/world/flat_key_map.hpp"
+#include "server/explore/world/tiled_grid.hpp"
 #include "server/explore/world/voxel_key.hpp"
 
 namespace muitare::explore {
@@ -37,7 +41,12 @@ class WorldModel {
     std::vector<GroundLevel> ground;    // sorted by z
     float fill_z = 0;                   // ground assumed under a passing sensor (blind zone)
     bool has_fill = false;
-    bool dirty = false;
+    bool dirty = false;                 // bins or fill changed since the last update()
+    bool logged = false;                // in the change log (take_changed_columns)
+    uint32_t flags_stamp = 0;           // update() that last recomputed its flags (dedupe)
+  };
+  struct ColumnIndex {
+    int ix = 0, iy = 0;
   };
   struct SurfaceVoxel {
     Eigen::Vector3f sum = Eigen::Vector3f::Zero();  // of the points, for the mean
@@ -70,8 +79,14 @@ class WorldModel {
   // Apply pending changes: ground levels of touched columns, frontier flags around them, cell counts.
   void update();
 
-  const Column* column(int ix, int iy) const;
-  const std::unordered_map<uint64_t, Column>& columns() const { return columns_; }
+  const Column* column(int ix, int iy) const { return columns_.find(ix, iy); }
+  // f(ix, iy, const Column&) for every column with an observation, in a deterministic order.
+  template <class F>
+  void for_each_column(F&& f) const { columns_.for_each(f); }
+  size_t column_count() const { return columns_.size(); }
+  // The columns update() changed (bins, fill, ground levels or their flags) since the last call, each once,
+  // in a deterministic order; clears the log. For one incremental consumer (IncrementalNavGraph).
+  std::vector<ColumnIndex> take_changed_columns();
   const std::vector<SurfaceVoxel>& voxels() const { return voxels_; }
   const std::vector<uint32_t>* cell_voxels(uint64_t cell) const;
   const std::unordered_map<uint64_t, CellCounts>& cells() const { return cells_; }
@@ -99,7 +114,8 @@ class WorldModel {
   void insert_surface_point(const Eigen::Vector3f& p, float range);
   void recompute_ground(Column& c) const;
   void recompute_flags(int ix, int iy, Column& c);
-  void mark_dirty(uint64_t key, Column& c);
+  void mark_dirty(int ix, int iy, Column& c);
+  void log_change(int ix, int iy, Column& c);
 
   bool excluded(const Eigen::Vector3f& p) const;
 
@@ -107,10 +123,12 @@ class WorldModel {
   double sensor_height_m_;
   int measured_scans_ = 0;
   std::vector<Eigen::Vector3f> exclusion_centres_;
-  std::unordered_map<uint64_t, Column> columns_;
-  std::vector<uint64_t> dirty_;
+  TiledGrid<Column> columns_;
+  std::vector<ColumnIndex> dirty_;
+  std::vector<ColumnIndex> changed_;
+  uint32_t update_count_ = 0;
   std::vector<SurfaceVoxel> voxels_;
-  std::unordered_map<uint64_t, uint32_t> voxel_index_;
+  FlatKeyMap voxel_index_{1 << 14};
   std::unordered_map<uint64_t, std::vector<uint32_t>> cell_voxels_;
   std::unordered_map<uint64_t, CellCounts> cells_;
   std::unordered_set<uint64_t> given_up_frontiers_;

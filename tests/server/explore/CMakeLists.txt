@@ -2,7 +2,8 @@ add_library(muitare_explore_testworld STATIC synthetic_world.cpp)
 target_link_libraries(muitare_explore_testworld PUBLIC muitare_explore)
 
 muitare_test(test_server_explore
-  SOURCES world_model_test.cpp graph_test.cpp coverage_test.cpp bad_input_test.cpp exploration_test.cpp
+  SOURCES world_model_test.cpp graph_test.cpp incremental_nav_graph_test.cpp coverage_test.cpp bad_input_test.cpp
+          exploration_test.cpp
   LIBS muitare_explore_testworld)
 
 # bench-explore: planner runtime per call on a large synthetic world (make bench).
