@@ -89,6 +89,9 @@ def per_run_figures(r):
     sim_t, wall_t = s.get("sim_time_s"), s.get("wall_time_s")
     robots = _nested_list(s, "extra", "robots")
     stuck = [x.get("stuck_time_s") for x in robots if isinstance(x, dict) and isinstance(x.get("stuck_time_s"), (int, float))]
+    # Agents the run's stuck detection held stuck at the end (sim/runner/stuck_detector.hpp); None for
+    # reports from before it.
+    flags = [x.get("stuck") for x in robots if isinstance(x, dict) and isinstance(x.get("stuck"), bool)]
     return {
         "exploration_time_s": s.get("exploration_time_s"),
         "explored_m3": explored,
@@ -109,6 +112,7 @@ def per_run_figures(r):
         "wall_s": wall_t,
         "sim_s": sim_t,
         "stuck_max_s": max(stuck) if stuck else None,
+        "stuck_agents": sum(flags) if flags else None,
     }
 
 

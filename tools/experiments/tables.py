@@ -63,7 +63,7 @@ def table_two(cells, worlds, level_pct):
 def table_all(cells, level_pct):
     head = ["world", "N", "strategy", "runs (done/unfinished/failed/missing)", "exploration time (s)",
             f"t({level_pct:g} %) (s)", "explored (%)", "explored (m³)", "local plan (ms)", "global plan (ms)",
-            "merges", "wrong", "kB/s per agent (mean, max)", "bus load (%)", "x real time", "wall (s)"]
+            "merges", "wrong", "kB/s per agent (mean, max)", "bus load (%)", "x real time", "wall (s)", "agents stuck"]
     lines = [_row(head), _row(["---"] * len(head))]
     for (w, n, s), c in sorted(cells.items(), key=lambda kv: (kv[0][0], kv[0][1], list(NAMES).index(kv[0][2])
                                                               if kv[0][2] in NAMES else 99)):
@@ -85,6 +85,8 @@ def table_all(cells, level_pct):
             fmt(c.stat("bus_load_pct")),
             fmt(c.stat("speed_x")),
             fmt(c.stat("wall_s"), 0),
+            "n/a" if not [v for v in c.values("stuck_agents") if v is not None]
+            else str(sum(v for v in c.values("stuck_agents") if v is not None)),
         ]))
     return "\n".join(lines) + "\n"
 

@@ -51,19 +51,20 @@ def _ratio_target(cells, worlds, base, limit, paper):
 def evaluate(cells, worlds, strategies, level_pct):
     rows = []
     # 1. Every strategy >= 95 % of the explorable volume, both worlds, N = 2 and 3; no agent stuck.
-    shares, stuck = [], []
+    shares, stuck, stuck_runs = [], [], 0
     for (w, n, s), c in cells.items():
         if n in (2, 3):
             shares += [v for v in c.values("explored_pct") if v is not None]
-            stuck += [v for v in c.values("stuck_max_s") if v is not None]
+            stuck += [v for v in c.values("stuck_agents") if v is not None]
+            stuck_runs += sum(1 for v in c.values("stuck_agents") if v)
     if shares:
         low = min(shares)
         m, _, _ = mean_sd(shares)
         text = f"lowest {low:.1f} %, mean {m:.1f} % over {len(shares)} runs (N=2, 3)"
         if stuck:
-            text += f"; longest stuck time of an agent {max(stuck):.0f} s"
+            text += f"; agents stuck at the end (no displacement for the stuck time, not told to stop): {sum(stuck)} in {stuck_runs} runs"
         rows.append(("Every strategy explores >= 95 % of the explorable volume (both worlds, N=2 and 3); no agent stuck",
-                     text, "met" if low >= 95.0 and (not stuck or max(stuck) == 0) else "not met"))
+                     text, "met" if low >= 95.0 and not any(stuck) else "not met"))
     else:
         rows.append(("Every strategy explores >= 95 % (N=2, 3)", "no runs with a report", "not measurable"))
     # 2, 3. Exploration time ratios.
@@ -98,7 +99,7 @@ def evaluate(cells, worlds, strategies, level_pct):
                      f"highest agent {max(bw):.1f} KB/s, mean {mean_sd(bw)[0]:.1f} KB/s over {len(bw)} runs",
                      "met" if max(bw) <= 100 else "not met"))
     rows.append(("Bandwidth trade-off against exploration time for two or three budgets",
-                 "not part of this matrix (one budget, 40 kB/s)", "not measured here"))
+                 "not part of this matrix (one budget, 40 kB/s): the bandwidth study (`--bandwidths`)", "see the study"))
     # 6. Speed of a full-size 3-agent run.
     speeds = [v for (w, n, s), c in cells.items() if n == 3 for v in c.values("speed_x") if v is not None]
     if speeds:
@@ -108,5 +109,5 @@ def evaluate(cells, worlds, strategies, level_pct):
                      "met" if m >= 20 else "not met"))
     # 7. Faults.
     rows.append(("Faults: 10 % frame loss (<= 25 % slower, nothing unsafe, no wrong merge); a reboot absorbed",
-                 "not part of this matrix", "not measured here"))
+                 "not part of this matrix: the fault study (`--fault-study`)", "see the study"))
     return rows
