@@ -67,12 +67,19 @@ struct MergeConfig {
   double ambiguity_margin = 0.05;
   int ambiguity_candidates = 20;     // ring-key neighbours searched for the alternative
   int min_distinctive_pairs = 3;
+  // The overlap must also be this large in space on both sides (bounding-box diagonal of its keyframes):
+  // L counts keyframe pairs, and an agent turning on the spot makes several keyframes of one place (the
+  // garage's half-turn-symmetric corners matched at L = 7 within 3 m).
+  double min_overlap_extent_m = 8.0;
   // Negative evidence (mui-tare only): a keyframe that T predicts within contradiction_radius_m of a
   // keyframe of the other segment but whose descriptor does not match contradicts T. The candidate is
   // rejected once it has min_contradictions and they outnumber the pairs found since detection by more
   // than max_contradiction_share (of both). A true overlap contradicts rarely (3 against 26 new pairs in
   // the synthetic overlap test); the planted aliased rooms 23 against 1.
   double contradiction_radius_m = 1.5;
+  // ... and whose descriptor distance is at least this (a clear mismatch; between match_distance and this
+  // a keyframe is neither a pair nor a contradiction).
+  double contradiction_distance = 0.50;
   int min_contradictions = 4;
   double max_contradiction_share = 0.5;
 
@@ -96,6 +103,19 @@ struct MergeConfig {
   // --- Baseline trust: length of the other agent's trajectory always repeated before merging.
   double trust_repeat_distance_m = 30.0;
   double trust_confirm_ratio = 0.5;  // share of the repeated key poses that must match again to merge
+
+  // --- Memory of rejected connections (re-detection). A rejection for lack of evidence (icp-failed,
+  // timeout, segment-ended) suppresses nothing: the next matched sequence of the same connection is a new
+  // candidate, and it takes over the rejected candidate's pairs (the earlier evidence is kept, not lost).
+  // A verified rejection (low-gain, contradicted, not-confirmed, inconsistent-cycle) suppresses the
+  // re-detection of the same connection (same segments, transform within the tolerances below) for
+  // rejection_memory_s, doubled at each further verified rejection of it; a suppressed sequence keeps
+  // growing and overrides the memory once it is rejection_override_length pairs long and at least twice
+  // as long as the overlap that was rejected (much stronger evidence than before).
+  double rejection_memory_s = 120.0;
+  double rejected_match_translation_m = 3.0;
+  double rejected_match_rotation_rad = 0.3;
+  int rejection_override_length = 10;
 
   // --- Sub-map consistency: a merged edge that closes a cycle must agree with the sub-map's transforms.
   double cycle_translation_tolerance_m = 0.5;

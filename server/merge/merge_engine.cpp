@@ -104,16 +104,37 @@ struct Candidate {
   std::vector<Eigen::Vector3d> path;
   double planned_distance_m = 0;
   std::set<size_t> visited_other;  // keyframes of the other side passed during active merge
+  registration::IcpResult icp;     // the latest ICP of this connection
+  bool absorbed = false;           // rejected for lack of evidence, its pairs taken over by a later candidate
 
   int L() const { return static_cast<int>(pairs.size()); }
   bool live() const { return state != CandidateState::kMerged && state != CandidateState::kRejected; }
   bool involves(SegmentId s) const { return a == s || b == s; }
 };
 
+// A connection removed from G after verification: its re-detection is suppressed until `until_s`.
 struct RejectedConnection {
   SegmentId a, b;
   Eigen::Isometry3d T_Aa_Ab;
+  int L = 0;          // overlap length when it was rejected
+  int strikes = 1;    // verified rejections of this connection so far
+  double until_s = 0;
 };
+
+// Was the rejection a verdict on the evidence (the connection is false) or only a lack of it?
+bool verified_rejection(RejectReason r) {
+  switch (r) {
+    case RejectReason::kLowGain:
+    case RejectReason::kContradicted:
+    case RejectReason::kNotConfirmed:
+    case RejectReason::kInconsistentCycle: return true;
+    case RejectReason::kNone:
+    case RejectReason::kIcpFailed:
+    case RejectReason::kTimeout:
+    case RejectReason::kSegmentEnded: return false;
+  }
+  return false;
+}
 
 double path_length(const Eigen::Vector3d& from, const std::vector<Eigen::Vector3d>& path) {
   double len = 0;
@@ -235,12 +256,13 @@ struct MergeEngine::Impl {
         }
       }
       if (!found) continue;
-      best.alternative_distance = alternative_distance(desc, other, best.target_index);
+      best.alternative_distance = std::min(alternative_distance(desc, other, best.target_index),
+                                           turned_distance(desc, od.descriptors[best.target_index], best.yaw_rad));
       ++stats.place_matches;
       const MatchedSequence seq = tracker.add(best);
       if (seq.length() >= cfg.min_sequence_length) {
-        tracker.erase_ending_with(seq.pairs.back());
-        try_create_candidate(s, other, seq);
+        // A sequence suppressed by a verified rejection stays open: it may grow into stronger evidence.
+        if (try_create_candidate(s, other, seq) != Detection::kSuppressed) tracker.erase_ending_with(seq.pairs.back());
       }
     }
   }
@@ -263,11 +285,11 @@ struct MergeEngine::Impl {
     const ScanContext& desc = data.at(s).descriptors[i];
     const ScanContextMatch m = compare(desc, data.at(other).descriptors[j], prior, 3);
     if (m.distance >= cfg.match_distance) {
-      if (predicted_gap_m <= cfg.contradiction_radius_m) ++c.contradictions;
+      if (predicted_gap_m <= cfg.contradiction_radius_m && m.distance >= cfg.contradiction_distance) ++c.contradictions;
       return;
     }
     ++stats.place_matches;
-    const double alt = alternative_distance(desc, other, j);
+    const double alt = std::min(alternative_distance(desc, other, j), turned_distance(desc, data.at(other).descriptors[j], m.yaw_rad));
     add_pair(c, s_is_a ? KeyframeMatch{i, j, m.distance, m.yaw_rad, alt} : KeyframeMatch{j, i, m.distance, -m.yaw_rad, alt});
   }
 
@@ -282,6 +304,18 @@ struct MergeEngine::Impl {
       if ((os.keyframes[j].position_A() - p_near).norm() <= cfg.ambiguity_radius_m) continue;
       best = std::min(best, compare(desc, od.descriptors[j]).distance);
     }
+    return best;
+  }
+
+  // The best distance of a pair at a yaw a quarter, half or three quarters of a turn away from its own.
+  // Close to the pair's own distance means the place looks the same turned (a strip between two walls,
+  // a square pillar grid, a floor with a half-turn symmetry): the pair's yaw, and with it the transform,
+  // is ambiguous (the garage's 180-degree aliases), so the pair is not distinctive.
+  double turned_distance(const ScanContext& query, const ScanContext& target, double yaw_rad) const {
+    const int S = cfg.descriptor.sectors;
+    const int shift = static_cast<int>(std::lround(yaw_rad / (2.0 * std::numbers::pi / S)));
+    double best = 1.0;
+    for (int k = 1; k < 4; ++k) best = std::min(best, compare(query, target, shift + k * S / 4, std::max(1, S / 30)).distance);
     return best;
   }
 
@@ -308,8 +342,10 @@ struct MergeEngine::Impl {
   int distinctive_now(const Candidate& c) const {
     int n = 0;
     for (const auto& p : c.pairs) {
-      const double alt = std::min(alternative_distance(data.at(c.a).descriptors[p.query_index], c.b, p.target_index),
-                                  alternative_distance(data.at(c.b).descriptors[p.target_index], c.a, p.query_index));
+      const ScanContext& da = data.at(c.a).descriptors[p.query_index];
+      const ScanContext& db = data.at(c.b).descriptors[p.target_index];
+      const double alt = std::min({alternative_distance(da, c.b, p.target_index), alternative_distance(db, c.a, p.query_index),
+                                   turned_distance(da, db, p.yaw_rad)});
       if (alt - p.distance >= cfg.ambiguity_margin) ++n;
       if (n >= cfg.min_distinctive_pairs) break;
     }
@@ -320,10 +356,94 @@ struct MergeEngine::Impl {
   bool merge_ready(const Candidate& c) const {
     if (w_of(c) < cfg.merge_threshold) return false;
     if (cfg.strategy != MergeStrategy::kMuiTare) return true;
-    return c.distinctive >= cfg.min_distinctive_pairs && distinctive_now(c) >= cfg.min_distinctive_pairs;
+    return overlap_extent_m(c) >= cfg.min_overlap_extent_m && c.distinctive >= cfg.min_distinctive_pairs &&
+           distinctive_now(c) >= cfg.min_distinctive_pairs;
   }
 
-  void try_create_candidate(SegmentId s, SegmentId other, const MatchedSequence& seq) {
+  // How far apart the overlap's keyframes lie, the smaller of the two sides (diagonal of their bounding
+  // box). L counts pairs, and an agent turning on the spot makes keyframes without new places: this is
+  // the overlap's size in space.
+  double overlap_extent_m(const Candidate& c) const {
+    auto extent = [&](SegmentId seg, const std::set<size_t>& idx) {
+      Eigen::Vector3d lo = Eigen::Vector3d::Constant(std::numeric_limits<double>::infinity());
+      Eigen::Vector3d hi = -lo;
+      for (size_t i : idx) {
+        lo = lo.cwiseMin(kf(seg, i).position_A());
+        hi = hi.cwiseMax(kf(seg, i).position_A());
+      }
+      return idx.empty() ? 0.0 : (hi - lo).norm();
+    };
+    return std::min(extent(c.a, c.matched_a), extent(c.b, c.matched_b));
+  }
+
+  // Negative evidence over everything both segments have seen (mui-tare, at the merge decision): every
+  // keyframe of b that T places within contradiction_radius_m of a keyframe of a, outside the overlap,
+  // must look like it. Live contradictions only see keyframes made after the detection; this also sees
+  // the places both had visited before, which an aliased T maps onto unrelated places.
+  struct HistoryCheck {
+    int agree = 0, disagree = 0;
+  };
+  HistoryCheck check_history(const Candidate& c) const {
+    HistoryCheck out;
+    const Segment& sa = *store.segment(c.a);
+    const Segment& sb = *store.segment(c.b);
+    const double sector = 2.0 * std::numbers::pi / cfg.descriptor.sectors;
+    for (size_t k = 0; k < sb.keyframes.size(); ++k) {
+      if (c.matched_b.count(k)) continue;
+      const Eigen::Isometry3d T_Aa_Sk = c.T_Aa_Ab * sb.keyframes[k].T_A_S;
+      const size_t j = nearest_keyframe(sa, T_Aa_Sk.translation());
+      if (j >= sa.keyframes.size() || c.matched_a.count(j)) continue;
+      if ((sa.keyframes[j].position_A() - T_Aa_Sk.translation()).norm() > cfg.contradiction_radius_m) continue;
+      const int prior = static_cast<int>(std::lround(yaw_of(sa.keyframes[j].T_A_S.inverse() * T_Aa_Sk) / sector));
+      const ScanContextMatch m = compare(data.at(c.b).descriptors[k], data.at(c.a).descriptors[j], prior, 3);
+      if (m.distance < cfg.match_distance) ++out.agree;
+      if (m.distance >= cfg.contradiction_distance) ++out.disagree;
+    }
+    return out;
+  }
+  bool history_contradicts(const Candidate& c) const {
+    const HistoryCheck h = check_history(c);
+    return h.disagree >= cfg.min_contradictions && h.disagree > cfg.max_contradiction_share * (h.disagree + h.agree);
+  }
+
+  enum class Detection : uint8_t { kCreated, kInvalid, kSuppressed };
+
+  // The verified rejection of this connection that still suppresses it, if any.
+  const RejectedConnection* suppressing(const Candidate& c, int L) const {
+    for (const auto& r : rejected) {
+      const bool same = (r.a == c.a && r.b == c.b);
+      const bool swapped = (r.a == c.b && r.b == c.a);
+      if (!same && !swapped) continue;
+      const Eigen::Isometry3d T = same ? r.T_Aa_Ab : r.T_Aa_Ab.inverse();
+      if (!transforms_close(T, c.T_Aa_Ab, cfg.rejected_match_translation_m, cfg.rejected_match_rotation_rad)) continue;
+      if (now_s >= r.until_s) continue;  // expired
+      if (L >= cfg.rejection_override_length && L >= 2 * r.L) continue;  // much stronger evidence now
+      return &r;
+    }
+    return nullptr;
+  }
+
+  // The earlier evidence of the same connection, rejected only for lack of it: its pairs join `c`.
+  void absorb_earlier_evidence(Candidate& c) {
+    for (auto& old : candidates) {
+      if (old.state != CandidateState::kRejected || old.absorbed || verified_rejection(old.reason)) continue;
+      const bool same = (old.a == c.a && old.b == c.b);
+      const bool swapped = (old.a == c.b && old.b == c.a);
+      if (!same && !swapped) continue;
+      const Eigen::Isometry3d T = same ? old.T_Aa_Ab : old.T_Aa_Ab.inverse();
+      if (!transforms_close(T, c.T_Aa_Ab, cfg.rejected_match_translation_m, cfg.rejected_match_rotation_rad)) continue;
+      for (const auto& p : old.pairs) {
+        const KeyframeMatch m = same ? p : KeyframeMatch{p.target_index, p.query_index, p.distance, -p.yaw_rad, p.alternative_distance};
+        if (c.matched_a.count(m.query_index) || c.matched_b.count(m.target_index)) continue;
+        add_pair(c, m);
+      }
+      old.absorbed = true;
+    }
+    std::sort(c.pairs.begin(), c.pairs.end(),
+              [](const KeyframeMatch& x, const KeyframeMatch& y) { return x.query_index < y.query_index; });
+  }
+
+  Detection try_create_candidate(SegmentId s, SegmentId other, const MatchedSequence& seq) {
     const Segment& qs = *store.segment(s);
     const Segment& ts = *store.segment(other);
     std::vector<Eigen::Isometry3d> pair_T;  // T_Aother_As per pair
@@ -336,21 +456,20 @@ struct MergeEngine::Impl {
                                    ts.keyframes[seq.pairs.front().target_index].path_length_m);
     if (!is_match_valid(pair_T, q_path, t_path, cfg.sequence_translation_tolerance_m, cfg.sequence_yaw_tolerance_rad)) {
       ++stats.sequences_invalid;
-      return;
+      return Detection::kInvalid;
     }
     Candidate c;
     c.a = s;
     c.b = other;
     c.T_Aa_Ab = pair_T[pair_T.size() / 2].inverse();
-    // A connection already removed from G is not detected again (the aliased place keeps matching).
-    for (const auto& r : rejected) {
-      const bool same = (r.a == c.a && r.b == c.b);
-      const bool swapped = (r.a == c.b && r.b == c.a);
-      if (!same && !swapped) continue;
-      const Eigen::Isometry3d T = same ? r.T_Aa_Ab : r.T_Aa_Ab.inverse();
-      if (transforms_close(T, c.T_Aa_Ab, 3.0, 0.3)) return;
+    // A connection removed from G after verification is not detected again for a while (the aliased
+    // place keeps matching), unless the evidence has become much stronger.
+    if (suppressing(c, seq.length()) != nullptr) {
+      ++stats.detections_suppressed;
+      return Detection::kSuppressed;
     }
     for (const auto& p : seq.pairs) add_pair(c, p);
+    absorb_earlier_evidence(c);
     c.detected_L = c.L();
     c.id = next_candidate++;
     ++stats.candidates;
@@ -359,6 +478,7 @@ struct MergeEngine::Impl {
     Candidate& added = candidates.back();
     emit(MergeEvent::Kind::kCandidateDetected, added);
     if (!icp_ok) reject(added, RejectReason::kIcpFailed);
+    return Detection::kCreated;
   }
 
   // ICP between the associated clouds (b's overlap keyframes onto a's), from the current estimate
@@ -387,6 +507,7 @@ struct MergeEngine::Impl {
     const std::vector<registration::IcpStage> stages = {{2.0 * cfg.icp_voxel_m, 3.0 * cfg.icp.max_correspondence_m},
                                                         {cfg.icp_voxel_m, cfg.icp.max_correspondence_m}};
     const auto r = registration::align_coarse_to_fine(src, tgt, c.T_Aa_Ab, stages, cfg.icp);
+    c.icp = r;
     if (!r.converged || r.inlier_ratio < cfg.icp_min_inlier_ratio) return false;
     c.T_Aa_Ab = r.T_target_source;
     return true;
@@ -533,7 +654,11 @@ struct MergeEngine::Impl {
           return;
         }
         if (cfg.strategy == MergeStrategy::kMuiTare && merge_ready(c)) {
-          finish_merge(c, /*refine=*/true);
+          if (history_contradicts(c)) {
+            reject(c, RejectReason::kContradicted);
+          } else {
+            finish_merge(c, /*refine=*/true);
+          }
           return;
         }
         start_verification(c);
@@ -583,7 +708,11 @@ struct MergeEngine::Impl {
           }
         } else {
           if (merge_ready(c)) {
-            finish_merge(c, /*refine=*/true);
+            if (cfg.strategy == MergeStrategy::kMuiTare && history_contradicts(c)) {
+              reject(c, RejectReason::kContradicted);
+            } else {
+              finish_merge(c, /*refine=*/true);
+            }
             return;
           }
           c.gain = verification_gain(w, c.w0, now_s, c.t0, cfg.C_eps, cfg.gain_eps);
@@ -656,7 +785,10 @@ struct MergeEngine::Impl {
   void finish_merge(Candidate& c, bool refine) {
     if (refine) {
       Candidate trial = c;
-      if (refine_transform(trial)) c.T_Aa_Ab = trial.T_Aa_Ab;
+      if (refine_transform(trial)) {
+        c.T_Aa_Ab = trial.T_Aa_Ab;
+        c.icp = trial.icp;
+      }
     }
     const bool redundant = graph.same_submap(c.a, c.b);
     graph.add_edge(GraphEdge{c.a, c.b, c.T_Aa_Ab});
@@ -671,10 +803,25 @@ struct MergeEngine::Impl {
   void reject(Candidate& c, RejectReason reason) {
     c.state = CandidateState::kRejected;
     c.reason = reason;
-    rejected.push_back(RejectedConnection{c.a, c.b, c.T_Aa_Ab});
+    if (verified_rejection(reason)) remember_rejection(c);
     ++stats.rejections;
     emit(MergeEvent::Kind::kRejected, c, c.verifier);
     release(c);
+  }
+
+  void remember_rejection(const Candidate& c) {
+    for (auto& r : rejected) {
+      const bool same = (r.a == c.a && r.b == c.b);
+      const bool swapped = (r.a == c.b && r.b == c.a);
+      if (!same && !swapped) continue;
+      const Eigen::Isometry3d T = same ? r.T_Aa_Ab : r.T_Aa_Ab.inverse();
+      if (!transforms_close(T, c.T_Aa_Ab, cfg.rejected_match_translation_m, cfg.rejected_match_rotation_rad)) continue;
+      ++r.strikes;
+      r.L = std::max(r.L, c.L());
+      r.until_s = now_s + cfg.rejection_memory_s * std::ldexp(1.0, std::min(r.strikes - 1, 20));
+      return;
+    }
+    rejected.push_back(RejectedConnection{c.a, c.b, c.T_Aa_Ab, c.L(), 1, now_s + cfg.rejection_memory_s});
   }
 
   void rebuild_submaps() {
@@ -748,6 +895,11 @@ std::vector<CandidateView> MergeEngine::candidates() const {
     v.verifying_agent = c.verifier;
     v.verify_distance_m = c.travelled_m;
     v.verify_time_s = c.verify_time_s;
+    v.distinctive_pairs = c.distinctive;
+    v.contradictions = c.contradictions;
+    v.icp_converged = c.icp.converged;
+    v.icp_inlier_ratio = c.icp.inlier_ratio;
+    v.icp_fitness = c.icp.fitness;
     out.push_back(v);
   }
   return out;
@@ -757,3 +909,4 @@ const MergeStats& MergeEngine::stats() const { return impl_->stats; }
 const MergeConfig& MergeEngine::config() const { return impl_->cfg; }
 
 }  // namespace muitare::server::merge
+

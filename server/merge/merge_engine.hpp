@@ -120,6 +120,12 @@ struct CandidateView {
   AgentId verifying_agent = 0;
   double verify_distance_m = 0;  // distance travelled in kBackToOverlap + kActiveMerge
   double verify_time_s = 0;
+  int distinctive_pairs = 0;  // pairs that passed the uniqueness test when found (mui-tare)
+  int contradictions = 0;     // negative evidence (mui-tare)
+  // The latest ICP of the connection (at detection, or the final one at the merge).
+  bool icp_converged = false;
+  double icp_inlier_ratio = 0;
+  double icp_fitness = 0;
 };
 
 struct MergeStats {
@@ -130,6 +136,7 @@ struct MergeStats {
   uint64_t place_matches = 0;  // keyframe pairs below match_distance
   uint64_t sequences_invalid = 0;
   uint64_t candidates = 0, merges = 0, rejections = 0;
+  uint64_t detections_suppressed = 0;  // sequences not made candidates: a verified rejection of the same connection
 };
 
 class MergeEngine {

@@ -1,19 +1,29 @@
-// muitare-merge LOG [--strategy mui-tare|smmr|trust]
+// muitare-merge LOG [--strategy mui-tare|smmr|trust] [--truth FILE]
 // Replays a candump log of keyframe traffic through the merge engine offline and prints one JSON object:
-// the sub-maps formed (members and T_M_A, 4x4 row-major), the merge events and the counters.
-// Exit status: 0 done, 2 usage or unreadable log.
+// the sub-maps formed (members and T_M_A, 4x4 row-major), the merge events, every candidate connection
+// and the counters. With --truth (the ground-truth file of `muitare-sim hil`, or `muitare-merge-truth`'s
+// output for a simulation run) every merge is also judged: `merge_errors` (trans_err_m, rot_err_deg,
+// wrong at the reports' thresholds) and `wrong_merges`.
+// Exit status: 0 done, 2 usage, unreadable log or unreadable truth.
 #include <cstdio>
+#include <cstdlib>
 #include <fstream>
 #include <nlohmann/json.hpp>
+#include <optional>
+#include <sstream>
 #include <string>
+
+#include "server/report/merge_error.hpp"
+#include "tools/merge-replay/truth.hpp"
 
 #include "tools/merge-replay/replay.hpp"
 
 int main(int argc, char** argv) {
   using namespace muitare;
   using namespace muitare::server::merge;
-  std::string path;
+  std::string path, truth_path;
   MergeConfig cfg;
+  const char* usage = "usage: muitare-merge LOG [--strategy mui-tare|smmr|trust] [--truth FILE] [--set NAME=VALUE]...\n";
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     if (a == "--strategy" && i + 1 < argc) {
@@ -21,16 +31,55 @@ int main(int argc, char** argv) {
         std::fprintf(stderr, "muitare-merge: unknown strategy '%s' (mui-tare, smmr, trust)\n", argv[i]);
         return 2;
       }
+    } else if (a == "--set" && i + 1 < argc) {
+      // Offline tuning: --set NAME=VALUE for a numeric MergeConfig field (the names below).
+      const std::string kv = argv[++i];
+      const auto eq = kv.find('=');
+      double* field = nullptr;
+      int* ifield = nullptr;
+      const std::string name = kv.substr(0, eq);
+      if (name == "icp_min_inlier_ratio") field = &cfg.icp_min_inlier_ratio;
+      if (name == "match_distance") field = &cfg.match_distance;
+      if (name == "merge_threshold") field = &cfg.merge_threshold;
+      if (name == "ambiguity_margin") field = &cfg.ambiguity_margin;
+      if (name == "contradiction_radius_m") field = &cfg.contradiction_radius_m;
+      if (name == "contradiction_distance") field = &cfg.contradiction_distance;
+      if (name == "rejection_memory_s") field = &cfg.rejection_memory_s;
+      if (name == "min_overlap_extent_m") field = &cfg.min_overlap_extent_m;
+      if (name == "min_contradictions") ifield = &cfg.min_contradictions;
+      if (name == "min_distinctive_pairs") ifield = &cfg.min_distinctive_pairs;
+      if (name == "min_sequence_length") ifield = &cfg.min_sequence_length;
+      if (eq == std::string::npos || (field == nullptr && ifield == nullptr)) {
+        std::fprintf(stderr, "muitare-merge: --set NAME=VALUE, unknown '%s'\n", kv.c_str());
+        return 2;
+      }
+      const double v = std::strtod(kv.c_str() + eq + 1, nullptr);
+      if (field != nullptr) *field = v;
+      if (ifield != nullptr) *ifield = static_cast<int>(v);
+    } else if (a == "--truth" && i + 1 < argc) {
+      truth_path = argv[++i];
     } else if (path.empty() && a.rfind("--", 0) != 0) {
       path = a;
     } else {
-      std::fprintf(stderr, "usage: muitare-merge LOG [--strategy mui-tare|smmr|trust]\n");
+      std::fputs(usage, stderr);
       return 2;
     }
   }
   if (path.empty()) {
     std::fprintf(stderr, "usage: muitare-merge LOG [--strategy mui-tare|smmr|trust]\n");
     return 2;
+  }
+  std::optional<tools::ReplayTruth> truth;
+  if (!truth_path.empty()) {
+    std::ifstream tf(truth_path);
+    std::stringstream text;
+    text << tf.rdbuf();
+    std::string why;
+    if (!tf || !(truth = tools::parse_replay_truth(text.str(), &why))) {
+      std::fprintf(stderr, "muitare-merge: cannot read the truth '%s': %s\n", truth_path.c_str(),
+                   tf ? why.c_str() : "cannot open");
+      return 2;
+    }
   }
   std::ifstream in(path);
   if (!in) {
@@ -70,6 +119,42 @@ int main(int argc, char** argv) {
     j["events"].push_back({{"kind", to_string(e.kind)}, {"time_s", e.time_s}, {"candidate", e.candidate},
                            {"a", seg(e.a)}, {"b", seg(e.b)}, {"w", e.w}, {"agent", e.agent},
                            {"reason", to_string(e.reason)}, {"T_Aa_Ab", mat(e.T_Aa_Ab)}});
+  }
+  j["connections"] = nlohmann::json::array();
+  for (const auto& c : r.candidates) {
+    j["connections"].push_back({{"candidate", c.id}, {"a", seg(c.a)}, {"b", seg(c.b)}, {"state", to_string(c.state)},
+                                {"reason", to_string(c.reason)}, {"L", c.overlap_length}, {"w", c.w},
+                                {"verify_distance_m", c.verify_distance_m}, {"verify_time_s", c.verify_time_s},
+                                {"distinctive_pairs", c.distinctive_pairs}, {"contradictions", c.contradictions}, {"icp_converged", c.icp_converged}, {"icp_inlier_ratio", c.icp_inlier_ratio},
+                                {"icp_fitness", c.icp_fitness}, {"T_Aa_Ab", mat(c.T_Aa_Ab)}});
+    if (truth) {
+      const auto ta = truth->T_W_A.find(c.a.agent);
+      const auto tb = truth->T_W_A.find(c.b.agent);
+      if (ta != truth->T_W_A.end() && tb != truth->T_W_A.end()) {
+        const auto err = server::merge_error(ta->second.inverse() * tb->second, c.T_Aa_Ab);
+        j["connections"].back()["trans_err_m"] = err.trans_err_m;
+        j["connections"].back()["rot_err_deg"] = err.rot_err_deg;
+      }
+    }
+  }
+  if (truth) {
+    int wrong = 0;
+    j["merge_errors"] = nlohmann::json::array();
+    for (const auto& e : r.events) {
+      if (e.kind != MergeEvent::Kind::kMerged) continue;
+      const auto ta = truth->T_W_A.find(e.a.agent);
+      const auto tb = truth->T_W_A.find(e.b.agent);
+      nlohmann::json m{{"time_s", e.time_s}, {"candidate", e.candidate}, {"agents", {e.a.agent, e.b.agent}}};
+      if (ta != truth->T_W_A.end() && tb != truth->T_W_A.end()) {
+        const auto err = server::merge_error(ta->second.inverse() * tb->second, e.T_Aa_Ab);
+        m["trans_err_m"] = err.trans_err_m;
+        m["rot_err_deg"] = err.rot_err_deg;
+        m["wrong"] = err.wrong;
+        wrong += err.wrong ? 1 : 0;
+      }
+      j["merge_errors"].push_back(m);
+    }
+    j["wrong_merges"] = wrong;
   }
   std::printf("%s\n", j.dump().c_str());
   return 0;

@@ -108,6 +108,7 @@ ReplayResult replay_log(std::istream& log, const server::merge::MergeConfig& con
   engine.update(static_cast<double>(now) * 1e-6, poses());
   for (auto& e : engine.take_events()) out.events.push_back(e);
   out.submaps = engine.submaps();
+  out.candidates = engine.candidates();
   out.stats = engine.stats();
   out.link_decode_errors = link.counters().decode_errors;
   out.isotp_failures = link.counters().isotp_failures;

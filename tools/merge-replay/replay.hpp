@@ -15,6 +15,7 @@ struct ReplayResult {
   uint64_t link_decode_errors = 0, isotp_failures = 0, keyframes_partial = 0;
   std::vector<server::merge::MergeEvent> events;
   std::vector<server::merge::SubMap> submaps;
+  std::vector<server::merge::CandidateView> candidates;  // every candidate connection at the end
   server::merge::MergeStats stats;
 };
 

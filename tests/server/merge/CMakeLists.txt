@@ -3,6 +3,7 @@ muitare_test(merge_unit_test
     precision_recall_test.cpp
   LIBS muitare_merge)
 muitare_test(merge_engine_test SOURCES merge_engine_test.cpp merge_state_machine_test.cpp merge_cycle_test.cpp
+    merge_redetection_test.cpp
   LIBS muitare_merge)
 add_executable(bench-merge bench_merge.cpp)
 target_link_libraries(bench-merge PRIVATE muitare_merge muitare_cloud_file)

@@ -3,6 +3,7 @@
 // verification waypoints (converted from A_k to W with the ground truth only the test knows).
 #pragma once
 
+#include <functional>
 #include <map>
 #include <vector>
 
@@ -17,6 +18,8 @@ struct Scenario {
   std::vector<ScriptedAgent> agents;
   double duration_s = 300;
   double dt_s = 0.5;
+  // Optional: alters a keyframe before the engine sees it (sensor faults planted by a test).
+  std::function<void(server::Keyframe&, double t_s)> alter_keyframe;
 };
 
 struct RunResult {
@@ -45,7 +48,11 @@ inline RunResult run(Scenario sc, const server::merge::MergeConfig& cfg, uint32_
     for (auto& a : sc.agents) {
       auto it = wp_W.find(a.id);
       a.step(sc.dt_s, it == wp_W.end() ? nullptr : &it->second);
-      if (a.keyframe_due()) engine.add_keyframe(a.make_keyframe(sc.world, sc.lidar, t, rng));
+      if (a.keyframe_due()) {
+        server::Keyframe kf = a.make_keyframe(sc.world, sc.lidar, t, rng);
+        if (sc.alter_keyframe) sc.alter_keyframe(kf, t);
+        engine.add_keyframe(kf);
+      }
       poses.push_back(AgentPose{a.id, a.T_A_B()});
     }
     engine.update(t, poses);
