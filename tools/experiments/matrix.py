@@ -34,9 +34,13 @@ class Run:
 
 
 def runs(worlds, agents, strategies, seeds):
-    """Every combination, seed by seed (a matrix stopped early still has every cell with fewer seeds),
-    within a seed the most expensive (most agents) first so the last jobs are short."""
-    return [Run(w, n, s, k) for k in seeds for n in sorted(agents, reverse=True) for w in worlds for s in strategies]
+    """Every combination. The team runs (2 and more agents, which the targets are about) come first, seed
+    by seed, so a matrix stopped early still has every team cell with fewer seeds; within a seed the
+    most expensive (most agents) first. The single-agent runs follow, seed by seed."""
+    team = [Run(w, n, s, k) for k in seeds for n in sorted((x for x in agents if x > 1), reverse=True)
+            for w in worlds for s in strategies]
+    single = [Run(w, 1, s, k) for k in seeds if 1 in agents for w in worlds for s in strategies]
+    return team + single
 
 
 def run_dir(out_dir, run):
