@@ -82,12 +82,21 @@ struct MergeConfig {
   double contradiction_distance = 0.50;
   int min_contradictions = 4;
   double max_contradiction_share = 0.5;
+  // At the merge decision (mui-tare) the same test runs over everything both segments have seen, outside
+  // the overlap, with a stricter share: a true overlap has few such co-located keyframes and they rarely
+  // disagree (0 of 2, 3 of 4 in the runs measured); a garage alias between a floor's edge and the deck
+  // agreed 36 times and disagreed 12 (25 %).
+  double max_history_contradiction_share = 0.2;
 
   // --- Transform (ICP between the associated clouds, started from the descriptor yaw).
   registration::IcpConfig icp;
   double icp_min_inlier_ratio = 0.5;   // below this the transform estimate is not trusted (candidate rejected)
   int icp_max_keyframes = 8;           // keyframes of each side accumulated into the ICP clouds
   double icp_voxel_m = 0.3;            // downsampling of the accumulated clouds before ICP
+  // The refinement at the merge (precision of the merged transform): more keyframes of the overlap and a
+  // last stage at a finer voxel (0 = none) with half the correspondence distance.
+  int merge_icp_max_keyframes = 8;
+  double merge_icp_final_voxel_m = 0.15;
   // Points farther than this from their own sensor are left out of the ICP clouds: far returns are sparse
   // and mostly seen from one side only, so they only lower the inlier ratio of a true overlap (the
   // simulated lidar reaches 100 m; the descriptor itself stops at 30 m).

@@ -364,6 +364,15 @@ struct MergeEngine::Impl {
   // box). L counts pairs, and an agent turning on the spot makes keyframes without new places: this is
   // the overlap's size in space.
   double overlap_extent_m(const Candidate& c) const {
+    // Only pairs whose own transform agrees with T count: one stray pair must not make a small overlap large.
+    std::set<size_t> in_a, in_b;
+    const Eigen::Isometry3d T_Ab_Aa = c.T_Aa_Ab.inverse();
+    for (const auto& p : c.pairs) {
+      const Eigen::Isometry3d T = pair_transform(kf(c.a, p.query_index).T_A_S, kf(c.b, p.target_index).T_A_S, p.yaw_rad);
+      if (!transforms_close(T, T_Ab_Aa, cfg.sequence_translation_tolerance_m, cfg.sequence_yaw_tolerance_rad)) continue;
+      in_a.insert(p.query_index);
+      in_b.insert(p.target_index);
+    }
     auto extent = [&](SegmentId seg, const std::set<size_t>& idx) {
       Eigen::Vector3d lo = Eigen::Vector3d::Constant(std::numeric_limits<double>::infinity());
       Eigen::Vector3d hi = -lo;
@@ -373,7 +382,7 @@ struct MergeEngine::Impl {
       }
       return idx.empty() ? 0.0 : (hi - lo).norm();
     };
-    return std::min(extent(c.a, c.matched_a), extent(c.b, c.matched_b));
+    return std::min(extent(c.a, in_a), extent(c.b, in_b));
   }
 
   // Negative evidence over everything both segments have seen (mui-tare, at the merge decision): every
@@ -403,7 +412,7 @@ struct MergeEngine::Impl {
   }
   bool history_contradicts(const Candidate& c) const {
     const HistoryCheck h = check_history(c);
-    return h.disagree >= cfg.min_contradictions && h.disagree > cfg.max_contradiction_share * (h.disagree + h.agree);
+    return h.disagree >= cfg.min_contradictions && h.disagree > cfg.max_history_contradiction_share * (h.disagree + h.agree);
   }
 
   enum class Detection : uint8_t { kCreated, kInvalid, kSuppressed };
@@ -483,9 +492,11 @@ struct MergeEngine::Impl {
 
   // ICP between the associated clouds (b's overlap keyframes onto a's), from the current estimate
   // (itself from the descriptor yaw). Updates T_Aa_Ab on success.
-  bool refine_transform(Candidate& c) {
+  // final: the merge's refinement, over more of the overlap and down to a finer voxel (precision).
+  bool refine_transform(Candidate& c, bool final = false) {
     const size_t n = c.pairs.size();
-    const size_t take = std::min(n, static_cast<size_t>(std::max(1, cfg.icp_max_keyframes)));
+    const int max_keyframes = final ? cfg.merge_icp_max_keyframes : cfg.icp_max_keyframes;
+    const size_t take = std::min(n, static_cast<size_t>(std::max(1, max_keyframes)));
     std::vector<Eigen::Vector3f> src, tgt;
     std::set<size_t> used_a, used_b;
     const float r2 = static_cast<float>(cfg.icp_max_point_range_m * cfg.icp_max_point_range_m);
@@ -504,8 +515,11 @@ struct MergeEngine::Impl {
         }
       }
     }
-    const std::vector<registration::IcpStage> stages = {{2.0 * cfg.icp_voxel_m, 3.0 * cfg.icp.max_correspondence_m},
-                                                        {cfg.icp_voxel_m, cfg.icp.max_correspondence_m}};
+    std::vector<registration::IcpStage> stages = {{2.0 * cfg.icp_voxel_m, 3.0 * cfg.icp.max_correspondence_m},
+                                                  {cfg.icp_voxel_m, cfg.icp.max_correspondence_m}};
+    if (final && cfg.merge_icp_final_voxel_m > 0 && cfg.merge_icp_final_voxel_m < cfg.icp_voxel_m) {
+      stages.push_back({cfg.merge_icp_final_voxel_m, 0.5 * cfg.icp.max_correspondence_m});
+    }
     const auto r = registration::align_coarse_to_fine(src, tgt, c.T_Aa_Ab, stages, cfg.icp);
     c.icp = r;
     if (!r.converged || r.inlier_ratio < cfg.icp_min_inlier_ratio) return false;
@@ -785,7 +799,7 @@ struct MergeEngine::Impl {
   void finish_merge(Candidate& c, bool refine) {
     if (refine) {
       Candidate trial = c;
-      if (refine_transform(trial)) {
+      if (refine_transform(trial, /*final=*/true)) {
         c.T_Aa_Ab = trial.T_Aa_Ab;
         c.icp = trial.icp;
       }

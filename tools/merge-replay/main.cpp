@@ -46,6 +46,10 @@ int main(int argc, char** argv) {
       if (name == "contradiction_distance") field = &cfg.contradiction_distance;
       if (name == "rejection_memory_s") field = &cfg.rejection_memory_s;
       if (name == "min_overlap_extent_m") field = &cfg.min_overlap_extent_m;
+      if (name == "max_history_contradiction_share") field = &cfg.max_history_contradiction_share;
+      if (name == "merge_icp_final_voxel_m") field = &cfg.merge_icp_final_voxel_m;
+      if (name == "merge_icp_max_keyframes") ifield = &cfg.merge_icp_max_keyframes;
+      if (name == "icp_max_keyframes") ifield = &cfg.icp_max_keyframes;
       if (name == "min_contradictions") ifield = &cfg.min_contradictions;
       if (name == "min_distinctive_pairs") ifield = &cfg.min_distinctive_pairs;
       if (name == "min_sequence_length") ifield = &cfg.min_sequence_length;
