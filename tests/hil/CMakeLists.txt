@@ -6,12 +6,12 @@ muitare_test(test_hil_robustness
   LIBS muitare_bus muitare_protocol nlohmann_json::nlohmann_json)
 add_dependencies(test_hil_robustness muitare-canbus muitare-server muitare-agent)
 
-# The whole run, short: userspace bus (vcan0 is not guaranteed), about 60 s of exploration. Merges are
-# printed, not checked: since the merge engine's uniqueness gate (Dec 14) no hardware-in-loop run of
-# rooms or campus-patch merged within 90 s here (docs/hil.md); `make hil` keeps the check.
+# The whole run: userspace bus (vcan0 is not guaranteed), `make hil`'s defaults (campus-patch, 3 robots
+# released near each other, seed 4, 90 s) with its checks, a merge included. Measured (docs/hil.md): the
+# first merge of a run came at 26-69 s in every 90 s run (5 of 5); one 75 s run had none yet.
 add_test(NAME hil_run
-  COMMAND ${CMAKE_SOURCE_DIR}/tools/hil/run ${CMAKE_BINARY_DIR} --bus userspace --seconds 60
-          --out ${CMAKE_BINARY_DIR}/hil-runs --name ctest --min-merges 0)
+  COMMAND ${CMAKE_SOURCE_DIR}/tools/hil/run ${CMAKE_BINARY_DIR} --bus userspace --seconds 90
+          --out ${CMAKE_BINARY_DIR}/hil-runs --name ctest --min-merges 1)
 set_tests_properties(hil_run PROPERTIES LABELS "hil" TIMEOUT 180)
 
 # SocketCAN re-open after the interface is deleted and created again: skipped without kernel CAN, run for
