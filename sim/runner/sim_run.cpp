@@ -392,11 +392,24 @@ struct SimRun::Impl {
     nlohmann::json reboots = nlohmann::json::array();
     for (const auto& rb : reboot_log) {
       auto opt = [](const std::optional<double>& v) { return v ? nlohmann::json(*v) : nlohmann::json(nullptr); };
+      // The first merge of the new segment, and the first one that is right (against ground truth).
+      std::optional<bool> first_wrong;
+      std::optional<double> correct_s;
+      const auto agent = static_cast<server::AgentId>(rb.robot + 1);
+      for (const auto& m : server->merges()) {
+        if (!((m.a.agent == agent && m.a.session == rb.session) || (m.b.agent == agent && m.b.session == rb.session)))
+          continue;
+        const bool wrong = merge_is_wrong(m);
+        if (!first_wrong) first_wrong = wrong;
+        if (!wrong && !correct_s) correct_s = m.time_s;
+      }
       reboots.push_back({{"agent", rb.robot + 1},
                          {"time_s", rb.time_s},
                          {"session", rb.session},
                          {"rejoined_s", opt(rb.rejoined_s)},
                          {"merged_again_s", opt(rb.merged_s)},
+                         {"merged_again_wrong", first_wrong ? nlohmann::json(*first_wrong) : nlohmann::json(nullptr)},
+                         {"merged_again_correct_s", opt(correct_s)},
                          {"remerge_after_s", rb.merged_s ? nlohmann::json(*rb.merged_s - rb.time_s) : nlohmann::json(nullptr)}});
     }
     const auto& asm_c = server->link().assembler_counters();
@@ -413,6 +426,14 @@ struct SimRun::Impl {
             {"server_isotp_failures", server->link().counters().isotp_failures},
             {"sessions_after_reboot", sessions_after_reboot},
             {"sessions_after_reboot_merged", merged_after_reboot}};
+  }
+
+  // A merge the server made, judged against the true transform of its two segments.
+  bool merge_is_wrong(const server::MergeRecordEstimate& m) const {
+    auto ta = T_W_segment.find({m.a.agent, m.a.session});
+    auto tb = T_W_segment.find({m.b.agent, m.b.session});
+    if (ta == T_W_segment.end() || tb == T_W_segment.end()) return false;
+    return server::merge_error(ta->second.inverse() * tb->second, m.T_Aa_Ab).wrong;
   }
 
   uint64_t path_frames_corrupted() const {

@@ -70,6 +70,7 @@ def fault_figures(r):
         "rejoin_after_s": [x["rejoined_s"] - x["time_s"] for x in reboots
                            if isinstance(x, dict) and _num(x.get("rejoined_s")) is not None and _num(x.get("time_s")) is not None],
         "merged_again": sum(1 for x in reboots if isinstance(x, dict) and x.get("merged_again_s") is not None),
+        "merged_again_wrong": sum(1 for x in reboots if isinstance(x, dict) and x.get("merged_again_wrong") is True),
         "remerge_after_s": [x["remerge_after_s"] for x in reboots if isinstance(x, dict) and _num(x.get("remerge_after_s")) is not None],
     }
 
@@ -132,7 +133,9 @@ def study_table(variant_cells, variants, worlds, agents, strategies, level_pct, 
                                 str(_sum(c, "acted_on_corrupt")), str(_sum(c, "watchdog_stops")),
                                 f"{_sum(c, 'rejoined')}/{reboots}" if reboots else "-",
                                 tables.fmt(aggregate.mean_sd(rejoin)) if rejoin else "-",
-                                f"{_sum(c, 'merged_again')}/{reboots}" if reboots else "-",
+                                (f"{_sum(c, 'merged_again')}/{reboots}" + (f" ({_sum(c, 'merged_again_wrong')} wrong)"
+                                                                            if _sum(c, 'merged_again_wrong') else ""))
+                                if reboots else "-",
                                 tables.fmt(aggregate.mean_sd(remerge)) if remerge else "-"]
                     lines.append(_row(row))
     return "\n".join(lines) + "\n"
@@ -184,13 +187,17 @@ def fault_targets(variant_cells, variants, worlds, agents, strategies, level_pct
     reboots = sum(_sum(variant_cells[reboot.label][k], "reboots") for k in keys)
     rejoined = sum(_sum(variant_cells[reboot.label][k], "rejoined") for k in keys)
     merged = sum(_sum(variant_cells[reboot.label][k], "merged_again") for k in keys)
+    merged_wrong = sum(_sum(variant_cells[reboot.label][k], "merged_again_wrong") for k in keys)
     remerge = [x for k in keys for x in _lists(variant_cells[reboot.label][k], "remerge_after_s")]
     txt = f"{reboots} reboots: {rejoined} rejoined as a new session, {merged} merged again"
     if remerge:
         m, sd, _ = aggregate.mean_sd(remerge)
         txt += f" ({m:.0f} ± {sd:.0f} s after the reboot)"
+    if merged_wrong:
+        txt += f", of which {merged_wrong} first merged wrongly"
+    ok = reboots and rejoined == reboots and merged == reboots and merged_wrong == 0
     rows.append(("Faults: an agent reboot is absorbed (rejoins as a new segment, merged again)", txt,
-                 "met" if reboots and rejoined == reboots and merged == reboots else "not met" if reboots else "not measurable"))
+                 "met" if ok else "not met" if reboots else "not measurable"))
     return rows
 
 

@@ -82,6 +82,29 @@ TEST(RunFaults, AgentsThatCannotMoveEndTheRunAsStuck) {
   EXPECT_EQ(j["extra"]["stuck_agents"][0], 1);
 }
 
+// Agent 1's firmware reboots at 30 s (new session, new odometry origin): the server sees the new
+// session at once, and the merge engine joins the new segment to the team's map again, correctly.
+TEST(RunFaults, ARebootedAgentRejoinsAndIsMergedAgain) {
+  RunOptions o = small_run("reboot", 2, 60);
+  o.scenario.world = "loop";
+  o.scenario.seed = 1;
+  o.reboots.push_back({0, 30.0});
+  const RunOutcome out = run_simulation(o);
+  for (const auto& p : out.problems) ADD_FAILURE() << p;
+  const auto& reboots = out.report.extra["fault_response"]["reboots"];
+  ASSERT_EQ(reboots.size(), 1u);
+  const auto& rb = reboots[0];
+  EXPECT_EQ(rb["agent"], 1);
+  EXPECT_EQ(rb["session"], 2);
+  ASSERT_FALSE(rb["rejoined_s"].is_null());
+  EXPECT_LT(rb["rejoined_s"].get<double>() - 30.0, 1.0) << "its first heartbeat announces the new session";
+  ASSERT_FALSE(rb["merged_again_s"].is_null()) << "the merge engine did not merge the new segment within 30 s";
+  EXPECT_GT(rb["merged_again_s"].get<double>(), 30.0);
+  EXPECT_FALSE(rb["merged_again_wrong"].get<bool>());
+  EXPECT_EQ(out.report.extra["fault_response"]["sessions_after_reboot_merged"], 1);
+  EXPECT_EQ(out.report.firmware[0]["session"], 2);
+}
+
 std::string write_file(const std::string& name, const std::string& text) {
   const auto path = std::filesystem::temp_directory_path() / (name + std::to_string(::getpid()));
   std::ofstream(path) << text;
