@@ -38,6 +38,16 @@ struct ExploreConfig {
   double clearance_m = 1.2;           // free height needed above a ground surface (no points in it)
   double ground_tolerance_m = 0.15;   // points this close above a surface belong to it (rough ground)
   double obstacle_penalty_m = 0.5;    // extra cost entering a column next to an obstacle (keeps off walls)
+  // Robot footprint: ground whose nearest obstacle (in the clearance band, from the points' extents in the
+  // neighbouring columns) is closer than this is not entered; a node moves within its column, away from
+  // obstacles, to get this clearance (so doors of about 2 x radius + a margin stay open). 0: no footprint
+  // (the default for now; 0.3 fits the simulator's 0.6 m wide robot, see limit_surface_slope).
+  double robot_radius_m = 0.0;
+  // Do not enter ground whose surface slope (central differences over the neighbouring columns) exceeds
+  // max_slope_deg: per column the step limit alone passes slopes up to atan(max_step_m / column_size_m)
+  // (35 degrees at the defaults). Off by default for now: it and robot_radius_m change the planners'
+  // trajectories, and with them on some oracle runs end early (docs/explore.md).
+  bool limit_surface_slope = false;
 
   // --- Coverage (what a viewpoint sees) ------------------------------------------------------------------
   double coverage_range_m = 12;         // a surface point counts as covered once seen from at most this far
@@ -50,6 +60,10 @@ struct ExploreConfig {
   double cell_size_z_m = 5;
   int cell_min_uncovered = 8;   // a cell with at least this many uncovered surface voxels is exploring
   int cell_min_frontiers = 2;   // ... or at least this many ground frontiers
+  // An exploring cell no agent can reach at all (no reachable roadmap node anywhere) for this long is
+  // abandoned: explored from then on, counted in PlanResult::cells_abandoned_unreachable. Until then it
+  // blocks completion (agents wait), so completion never hides a cell that was merely cut off for a moment.
+  double cell_unreachable_abandon_s = 30;
 
   // --- Local planner -------------------------------------------------------------------------------------
   double local_horizon_half_xy_m = 15;  // local horizon: a box of 30 m x 30 m around the agent ...

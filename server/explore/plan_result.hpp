@@ -51,7 +51,13 @@ struct PlanResult {
   double global_ms = 0;   // distance matrix (Dijkstra on the roadmap) and routing
   double local_ms = 0;    // all agents' local plans together
   int cells_unexplored = 0, cells_exploring = 0, cells_explored = 0;
-  int cells_unreachable = 0;  // exploring cells no agent of the sub-map can reach (ignored)
+  int cells_unreachable = 0;  // exploring cells no agent of the sub-map can reach now (not yet abandoned)
+  // Why cells stopped exploring without being covered, counted since the planner was made (each cell once):
+  int cells_exhausted_in_horizon = 0;    // an agent reached ground in it and nothing there was coverable
+  int cells_exhausted_at_approach = 0;   // no ground near it; an agent stood at its approach node, nothing coverable
+  int cells_abandoned_unreachable = 0;   // unreachable for cell_unreachable_abandon_s
+  int voxels_above_reach = 0;            // uncovered surface voxels higher than the lidar can ever cover from the
+                                         // ground near them (range and vertical FOV), given up
   std::string message;        // a reason when something was degraded (empty map, no agent, ...)
 };
 

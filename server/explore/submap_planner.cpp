@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <unordered_map>
 
 #include "server/explore/global/global_planner.hpp"
 #include "server/explore/graph/nav_graph.hpp"
@@ -128,6 +129,57 @@ PathResult SubmapPlanner::plan_path(const Eigen::Vector3d& from_M, const Eigen::
   return r;
 }
 
+// Surface the lidar can never cover: a voxel higher above every ground level near it than the sensor height
+// plus coverage_range * sin(vertical half FOV) (3.8 m with a 0.72 m sensor, 12 m and 15 degrees) is outside
+// the field of view from any ground within coverage range. Such voxels (facades and tree tops above the
+// street, seen from afar) kept campus-patch cells exploring for ever with 100 % of its volume seen; they are
+// given up. The ground that counts is what the agents reach (roadmap nodes: roofs and tree tops read as
+// ground too, and nobody stands there), in the cell columns within ceil(range / cell size) cells of the
+// voxel's cell, a larger area than the range.
+void SubmapPlanner::give_up_above_reach(const NavGraph& nav, const Roadmap& roadmap, std::span<const int> agent_nodes) {
+  const double reach = world_->sensor_height_m() +
+                       config_.coverage_range_m * std::sin(config_.vertical_fov_half_deg * M_PI / 180.0);
+  const int n = std::max(1, static_cast<int>(std::ceil(config_.coverage_range_m / config_.cell_size_xy_m)));
+  std::unordered_map<uint64_t, float> top;  // highest reachable ground per cell column (cx, cy, 0)
+  top.reserve(256);
+  std::vector<char> seen(roadmap.graph.size(), 0);
+  DijkstraSearch search;
+  for (int f : agent_nodes) {
+    if (f < 0 || f >= static_cast<int>(roadmap.node_of_fine.size()) || seen[roadmap.node_of_fine[f]]) continue;
+    search.run_all(roadmap.graph, roadmap.node_of_fine[f]);
+    for (int r : search.reached()) {
+      if (seen[r]) continue;
+      seen[r] = 1;
+      const Eigen::Vector3f p = nav.graph.pos[roadmap.fine_rep[r]];
+      const Index3 ci = world_->cell_index(p.cast<double>());
+      auto [it, inserted] = top.try_emplace(pack_key({ci.x, ci.y, 0}), p.z());
+      if (!inserted) it->second = std::max(it->second, p.z());
+    }
+  }
+  std::vector<uint32_t> give_up;
+  for (const auto& [key, counts] : world_->cells()) {
+    if (counts.uncovered <= 0 || cell_state(counts, config_) != CellState::kExploring) continue;
+    const Index3 ci = unpack_key(key);
+    bool any = false;
+    float ground = -1e30f;
+    for (int dx = -n; dx <= n; ++dx)
+      for (int dy = -n; dy <= n; ++dy)
+        if (auto it = top.find(pack_key({ci.x + dx, ci.y + dy, 0})); it != top.end()) {
+          any = true;
+          ground = std::max(ground, it->second);
+        }
+    if (!any) continue;  // no ground known near it: nothing to judge by
+    const std::vector<uint32_t>* ids = world_->cell_voxels(key);
+    if (ids == nullptr) continue;
+    for (uint32_t id : *ids) {
+      const WorldModel::SurfaceVoxel& v = world_->voxels()[id];
+      if (!v.resolved() && v.z_min > ground + reach) give_up.push_back(id);
+    }
+  }
+  for (uint32_t id : give_up) world_->give_up_voxel(id);
+  verdicts_.voxels_above_reach += static_cast<int>(give_up.size());
+}
+
 PlanResult SubmapPlanner::plan(double now_s, std::span<const AgentId> agent_ids, PlanMode mode) {
   PlanResult result;
   last_plan_s_ = now_s;
@@ -170,15 +222,20 @@ PlanResult SubmapPlanner::plan(double now_s, std::span<const AgentId> agent_ids,
     active.push_back(i);
   }
   if (agent_ids.empty()) result.message = "no agents";
-  if (nav.graph.size() == 0) result.message = "empty map: no traversable ground yet";
+  if (nav.live_nodes() == 0) result.message = "empty map: no traversable ground yet";
   if (active.empty()) return result;
+
+  {
+    std::vector<int> nodes;
+    for (size_t i : active) nodes.push_back(agent_node[i]);
+    give_up_above_reach(nav, roadmap, nodes);
+  }
 
   // Global planner.
   const auto t_global = std::chrono::steady_clock::now();
   GlobalPlanRequest greq;
   greq.mode = mode;
   greq.seed = config_.seed;
-  greq.route_cells_in_horizon = mode == PlanMode::kCooperative;
   for (size_t i : active) {
     greq.agent_nodes.push_back(agent_node[i]);
     auto it = last_routes_.find(agent_ids[i]);
@@ -244,22 +301,50 @@ PlanResult SubmapPlanner::plan(double now_s, std::span<const AgentId> agent_ids,
   }
   // A cell approached from afar (no reachable ground near it) is exhausted once an agent stands at its
   // approach node and its local planner finds nothing coverable around it (no frontier that could lead
-  // nearer, nothing in view): nearer than that no agent can get with what the map shows.
+  // nearer, nothing in view): nearer than that no agent can get with what the map shows. (Per cell instead:
+  // exhausted at once, since early on the nearest reachable node is where the agent stands; loop 58 %.)
+  auto exhaust = [&](uint64_t cell, int* counter) {
+    auto it = world_->cells().find(cell);
+    if (it == world_->cells().end() || it->second.exhausted) return;
+    if (cell_state(it->second, config_) == CellState::kExploring) ++*counter;
+    world_->mark_exhausted(cell);
+  };
   for (size_t f = 0; f < gplan.far_cells.size(); ++f) {
     const Eigen::Vector3f anchor = nav.graph.pos[gplan.far_anchor_nodes[f]];
     for (size_t a = 0; a < active.size(); ++a) {
       if ((nav.graph.pos[agent_node[active[a]]] - anchor).norm() > kFarAnchorArrivalM) continue;
-      if (lplans[a].coverable == 0) world_->mark_exhausted(gplan.far_cells[f]);
+      if (lplans[a].coverable == 0) exhaust(gplan.far_cells[f], &verdicts_.exhausted_at_approach);
     }
   }
   for (const LocalPlan& lp : lplans) {
-    for (uint64_t c : lp.exhausted_cells) world_->mark_exhausted(c);
+    for (uint64_t c : lp.exhausted_cells) exhaust(c, &verdicts_.exhausted_in_horizon);
     for (uint32_t v : lp.give_up_voxels) world_->give_up_voxel(v);
     for (uint64_t f : lp.give_up_frontiers) world_->give_up_frontier(f);
   }
+  // Cells no agent reaches at all: abandoned after cell_unreachable_abandon_s of it, until then they block
+  // completion (a cell cut off for a moment, e.g. behind a teammate, is not given up).
+  bool unreachable_pending = false;
+  {
+    std::map<uint64_t, double> still;
+    for (uint64_t c : gplan.unreachable_cell_keys) {
+      auto it = unreachable_since_.find(c);
+      const double since = it == unreachable_since_.end() ? now_s : it->second;
+      if (now_s - since >= config_.cell_unreachable_abandon_s) {
+        exhaust(c, &verdicts_.abandoned_unreachable);
+      } else {
+        still[c] = since;
+        unreachable_pending = true;
+      }
+    }
+    unreachable_since_ = std::move(still);
+  }
+  result.cells_exhausted_in_horizon = verdicts_.exhausted_in_horizon;
+  result.cells_exhausted_at_approach = verdicts_.exhausted_at_approach;
+  result.cells_abandoned_unreachable = verdicts_.abandoned_unreachable;
+  result.voxels_above_reach = verdicts_.voxels_above_reach;
 
-  // Completion: nothing routed and no local viewpoint anywhere.
-  result.exploration_complete = !anything_to_do;
+  // Completion: nothing routed, no local viewpoint anywhere, no cell waiting to be judged unreachable.
+  result.exploration_complete = !anything_to_do && !unreachable_pending;
   if (result.exploration_complete) {
     for (size_t i : active) {
       AgentPlan& ap = result.agents[i];

@@ -23,6 +23,8 @@
 namespace muitare::explore {
 
 class WorldModel;
+struct NavGraph;
+struct Roadmap;
 
 class SubmapPlanner {
  public:
@@ -80,6 +82,13 @@ class SubmapPlanner {
   double last_plan_s_ = -1e300;
   uint64_t plan_count_ = 0;
   std::map<AgentId, std::vector<uint64_t>> last_routes_;  // previous cells per agent, warm start
+  std::map<uint64_t, double> unreachable_since_;          // exploring cells no agent reaches: since when (now_s)
+  struct CellVerdicts {                                   // see PlanResult::cells_exhausted_in_horizon etc.
+    int exhausted_in_horizon = 0, exhausted_at_approach = 0, abandoned_unreachable = 0, voxels_above_reach = 0;
+  };
+  CellVerdicts verdicts_;
+  // Per plan: gives up surface the lidar can never cover from the ground the agents reach near it.
+  void give_up_above_reach(const NavGraph& nav, const Roadmap& roadmap, std::span<const int> agent_nodes);
   size_t dropped_points_ = 0;
 };
 

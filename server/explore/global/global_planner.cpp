@@ -128,6 +128,7 @@ GlobalPlan GlobalPlanner::plan(const WorldModel& world, const NavGraph& nav, con
     }
     if (best < 0) {
       ++out.unreachable_cells;
+      out.unreachable_cell_keys.push_back(key);
       out.unassigned_cells.push_back(key);
       continue;
     }

@@ -21,9 +21,11 @@ struct GlobalPlanRequest {
   PlanMode mode = PlanMode::kCooperative;
   uint64_t seed = 1;
   std::vector<std::vector<uint64_t>> warm_start;  // previous cell keys per agent (optional, same order)
-  // Route also the cells inside a local horizon (cooperative mode: the routing divides all the work, and each
-  // local planner keeps to its cells). Otherwise (TARE) cells inside a horizon are left to the local planner.
-  bool route_cells_in_horizon = false;
+  // Route also the cells inside a local horizon (the default, both modes). false (TARE's split): cells inside
+  // a horizon are left to the local planner; a cell there whose targets the local planner cannot see from the
+  // ground it reaches (a room behind a wall, its door beyond the path region) is then never led into, which
+  // made mTARE declare completion at 53-90 % in rooms/loop.
+  bool route_cells_in_horizon = true;
 };
 
 struct GlobalPlan {
@@ -35,6 +37,7 @@ struct GlobalPlan {
   std::vector<uint64_t> unassigned_cells;  // exploring cells not given to any agent (sorted)
   int local_cells = 0;        // exploring cells left to the local planners (inside a horizon)
   int unreachable_cells = 0;  // exploring cells no agent can reach (no reachable roadmap node at all)
+  std::vector<uint64_t> unreachable_cell_keys;  // those cells (sorted)
   // Routed cells without reachable ground in or beside them, approached at the nearest reachable node
   // (far_anchor_nodes, traversability node ids, same order); the caller exhausts one once an agent stands
   // there and still cannot cover anything in it.
