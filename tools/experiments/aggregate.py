@@ -3,8 +3,9 @@
 Pure: paths in, plain values out (no printing). A run is one of
   complete    summary.json with an exploration time
   unfinished  summary.json, exploration_time_s null (time cap or no progress)
-  failed      the run was started (its log exists) but left no complete summary.json
-  missing     never run
+  failed      the run was started but left no complete summary.json, and said so (an error in its log)
+              or ended with a non-zero status (GNU parallel's joblog)
+  missing     never run, or started and not ended (still running, or the matrix was interrupted)
 """
 
 import csv
@@ -48,12 +49,35 @@ def time_to_volume(timeline, volume_m3):
     return None
 
 
-def read_run(out_dir, run, level_share):
+def failed_in_joblog(out_dir):
+    """Names of the runs GNU parallel's last joblog saw end with a non-zero status or a signal."""
+    names = set()
+    try:
+        with open(os.path.join(out_dir, "joblog"), encoding="utf-8") as f:
+            next(f, None)
+            for line in f:
+                cols = line.rstrip("\n").split("\t")
+                if len(cols) > 8 and (cols[6] != "0" or cols[7] != "0") and " --name " in cols[8]:
+                    names.add(cols[8].split(" --name ", 1)[1].split(" ", 1)[0].strip("'"))
+    except OSError:
+        pass
+    return names
+
+
+def _log_says_error(path):
+    try:
+        with open(path, encoding="utf-8", errors="replace") as f:
+            return "error" in f.read()
+    except OSError:
+        return False
+
+
+def read_run(out_dir, run, level_share, failed_names=frozenset()):
     folder = matrix.run_dir(out_dir, run)
     summary = matrix.read_summary(os.path.join(folder, "summary.json"))
     if summary is None:
-        started = os.path.exists(folder + ".log") or os.path.isdir(folder)
-        return RunResult(run, "failed" if started else "missing")
+        failed = run.name in failed_names or _log_says_error(folder + ".log")
+        return RunResult(run, "failed" if failed else "missing")
     status = "complete" if summary.get("exploration_time_s") is not None else "unfinished"
     r = RunResult(run, status, summary, read_timeline(os.path.join(folder, "timeline.csv")))
     explorable = summary.get("explorable_volume_m3")
@@ -149,10 +173,11 @@ class Cell:
 def aggregate(out_dir, worlds, agents, strategies, seeds, level_share):
     """{(world, agents, strategy): Cell} over the whole matrix."""
     cells = {}
+    failed_names = failed_in_joblog(out_dir)
     for w in worlds:
         for n in agents:
             for s in strategies:
-                results = [read_run(out_dir, matrix.Run(w, n, s, k), level_share) for k in seeds]
+                results = [read_run(out_dir, matrix.Run(w, n, s, k), level_share, failed_names) for k in seeds]
                 cells[(w, n, s)] = Cell(w, n, s, results)
     return cells
 
