@@ -54,15 +54,31 @@ void IncrementalNavGraph::rebuild(const WorldModel& world) {
 void IncrementalNavGraph::update_columns(const WorldModel& world, const std::vector<WorldModel::ColumnIndex>& changed) {
   // 1. The nodes of the changed columns (all of them before any edge: edges read the neighbours' nodes).
   for (const WorldModel::ColumnIndex& c : changed) set_column_nodes(world, c.ix, c.iy);
-  // 2. The edges of every node that reads a changed column, each column once.
+  // 2. Steepness of the nodes next to a changed column (it reads the 4 neighbours), each column once.
+  ++column_stamp_;
+  for (const WorldModel::ColumnIndex& c : changed) {
+    for (int dx = -1; dx <= 1; ++dx) {
+      for (int dy = -1; dy <= 1; ++dy) {
+        if (dx != 0 && dy != 0) continue;
+        const NavGraph::Levels* l = nav_.levels.find(c.ix + dx, c.iy + dy);
+        if (l == nullptr || l->count == 0) continue;
+        uint32_t& stamp = edge_stamp_.get(c.ix + dx, c.iy + dy);
+        if (stamp == column_stamp_) continue;
+        stamp = column_stamp_;
+        for (int k = 0; k < l->count; ++k) compute_steepness(nav_, rule_, l->first + k);
+      }
+    }
+  }
+  // 3. The edges of every node that reads a changed column, each column once.
+  ++column_stamp_;
   for (const WorldModel::ColumnIndex& c : changed) {
     for (const auto& [ox, oy] : rule_.reach) {
       const int cx = c.ix + ox, cy = c.iy + oy;
       const NavGraph::Levels* l = nav_.levels.find(cx, cy);
       if (l == nullptr || l->count == 0) continue;
       uint32_t& stamp = edge_stamp_.get(cx, cy);
-      if (stamp == stamp_) continue;
-      stamp = stamp_;
+      if (stamp == column_stamp_) continue;
+      stamp = column_stamp_;
       ++stats_.edge_columns;
       bool connectivity = false;
       for (int k = 0; k < l->count; ++k) connectivity = compute_node_edges(nav_, world, rule_, l->first + k) || connectivity;
@@ -87,13 +103,14 @@ void IncrementalNavGraph::set_column_nodes(const WorldModel& world, int cx, int 
   for (int k = 0; k < count; ++k) {
     const int u = l.first + k;
     const WorldModel::GroundLevel& g = c->ground[k];
-    const Eigen::Vector3f p(static_cast<float>((cx + 0.5) * res), static_cast<float>((cy + 0.5) * res), g.z);
+    const Eigen::Vector3f p = node_position(cx, cy, g, res);
     moved = moved || nav_.graph.pos[u] != p;
     nav_.graph.pos[u] = p;
     nav_.ix[u] = cx;
     nav_.iy[u] = cy;
     nav_.frontier[u] = g.frontier ? 1 : 0;
     nav_.near_obstacle[u] = g.near_obstacle ? 1 : 0;
+    nav_.tight[u] = g.fits ? 0 : 1;
   }
   if (moved) mark_block(cx, cy);
 }
@@ -114,6 +131,8 @@ int IncrementalNavGraph::allocate_nodes(int count) {
   nav_.iy.resize(n, 0);
   nav_.frontier.resize(n, 0);
   nav_.near_obstacle.resize(n, 0);
+  nav_.steep.resize(n, 0);
+  nav_.tight.resize(n, 0);
   nav_.alive.resize(n, 1);
   for (int u = first; u < n; ++u) nav_.graph.offsets.push_back(NavGraph::kSlots * (u + 1));
   nav_.graph.targets.resize(static_cast<size_t>(NavGraph::kSlots) * n, -1);
@@ -125,6 +144,7 @@ void IncrementalNavGraph::free_nodes(int first, int count) {
   for (int u = first; u < first + count; ++u) {
     nav_.alive[u] = 0;
     nav_.frontier[u] = 0;
+    nav_.steep[u] = 0;
     for (int e = NavGraph::kSlots * u; e < NavGraph::kSlots * (u + 1); ++e) {
       nav_.graph.targets[e] = -1;
       nav_.graph.costs[e] = 0;

@@ -66,8 +66,9 @@ class IncrementalNavGraph {
   Stats stats_;
   std::vector<std::vector<int>> free_nodes_;  // by level count: first ids of freed runs
   int freed_ = 0;
-  TiledGrid<uint32_t> edge_stamp_;  // update that last recomputed a column's edges
-  uint32_t stamp_ = 0;
+  TiledGrid<uint32_t> edge_stamp_;  // pass that last recomputed a column's steepness or edges (dedupe)
+  uint32_t column_stamp_ = 0;
+  uint32_t stamp_ = 0;              // update count (roadmap block dedupe)
   // Roadmap state: blocks (by packed block key), their patches, each patch's neighbours.
   FlatKeyMap block_index_;
   std::vector<Block> blocks_;

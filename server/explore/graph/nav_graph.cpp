@@ -21,6 +21,7 @@ NavEdgeRule::NavEdgeRule(const ExploreConfig& cfg)
       slope_tan(static_cast<float>(std::tan(cfg.max_slope_deg * M_PI / 180.0))),
       penalty(static_cast<float>(cfg.obstacle_penalty_m)),
       clear(static_cast<float>(cfg.clearance_m)),
+      limit_surface_slope(cfg.limit_surface_slope),
       max_gap(std::max(1, static_cast<int>(std::lround(kBridgeGapM / cfg.column_size_m)))) {
   for (int dx = -1; dx <= 1; ++dx)
     for (int dy = -1; dy <= 1; ++dy) reach.emplace_back(dx, dy);
@@ -30,6 +31,10 @@ NavEdgeRule::NavEdgeRule(const ExploreConfig& cfg)
     reach.emplace_back(0, k);
     reach.emplace_back(0, -k);
   }
+  // Edges read their targets' steepness, which reads the targets' neighbours: a 5 x 5 neighbourhood.
+  for (int dx = -2; dx <= 2; ++dx)
+    for (int dy = -2; dy <= 2; ++dy)
+      if (std::max(std::abs(dx), std::abs(dy)) == 2) reach.emplace_back(dx, dy);
 }
 
 int NavGraph::level_near(int cx, int cy, float z, float max_dz) const {
@@ -45,6 +50,29 @@ int NavGraph::level_near(int cx, int cy, float z, float max_dz) const {
     }
   }
   return best;
+}
+
+Eigen::Vector3f node_position(int cx, int cy, const WorldModel::GroundLevel& g, double res) {
+  return {static_cast<float>((cx + 0.5) * res) + g.offset_x, static_cast<float>((cy + 0.5) * res) + g.offset_y, g.z};
+}
+
+bool compute_steepness(NavGraph& nav, const NavEdgeRule& rule, int u) {
+  const float z = nav.graph.pos[u].z();
+  const int ux = nav.ix[u], uy = nav.iy[u];
+  const float max_dz = std::max(rule.step, rule.slope_tan * static_cast<float>(rule.res));
+  // Central differences of the surface height over the two neighbours on each axis (both must exist: at a
+  // rim or a step with one side unobserved there is no slope to measure).
+  float g2 = 0;
+  for (const auto& [dx, dy] : {std::pair{1, 0}, std::pair{0, 1}}) {
+    const int a = nav.level_near(ux + dx, uy + dy, z, max_dz), b = nav.level_near(ux - dx, uy - dy, z, max_dz);
+    if (a < 0 || b < 0) continue;
+    const float g = (nav.graph.pos[a].z() - nav.graph.pos[b].z()) / static_cast<float>(2 * rule.res);
+    g2 += g * g;
+  }
+  const char steep = rule.limit_surface_slope && g2 > rule.slope_tan * rule.slope_tan ? 1 : 0;
+  const bool changed = nav.steep[u] != steep;
+  nav.steep[u] = steep;
+  return changed;
 }
 
 bool compute_node_edges(NavGraph& nav, const WorldModel& world, const NavEdgeRule& rule, int u) {
@@ -67,10 +95,25 @@ bool compute_node_edges(NavGraph& nav, const WorldModel& world, const NavEdgeRul
       len = (gap + 1) * dist;
       v = nav.level_near(ux + (gap + 1) * dx, uy + (gap + 1) * dy, z, std::max(rule.step, rule.slope_tan * len));
     }
+    // No entering ground steeper than max_slope_deg or too tight for the robot's footprint.
+    if (v >= 0 && (nav.steep[v] || nav.tight[v])) v = -1;
+    // Two nodes that fit can still pinch between them (offsets on either side of a thin wall's end): near
+    // obstacles, the footprint must fit at the edge's midpoint too.
+    if (v >= 0 && (nav.near_obstacle[u] || nav.near_obstacle[v])) {
+      const Eigen::Vector3f mid = 0.5f * (nav.graph.pos[u] + nav.graph.pos[v]);
+      if (!world.footprint_fits(mid.x(), mid.y(), std::min(z, nav.graph.pos[v].z()))) v = -1;
+    }
     float cost = 0;
     if (v >= 0) {
+      // The edge's length (grid length, or the distance of the nodes when a footprint offset moved one;
+      // never below the Euclidean distance, as A* needs) plus the obstacle penalty.
+      const auto offset = [&](int w) {
+        return nav.graph.pos[w].x() != static_cast<float>((nav.ix[w] + 0.5) * rule.res) ||
+               nav.graph.pos[w].y() != static_cast<float>((nav.iy[w] + 0.5) * rule.res);
+      };
+      const float lxy = offset(u) || offset(v) ? (nav.graph.pos[v].head<2>() - nav.graph.pos[u].head<2>()).norm() : len;
       const float dz = nav.graph.pos[v].z() - z;
-      cost = std::sqrt(len * len + dz * dz);
+      cost = std::sqrt(lxy * lxy + dz * dz);
       if (nav.near_obstacle[v]) cost += rule.penalty;
     }
     const int e = NavGraph::kSlots * u + s;
@@ -104,11 +147,13 @@ NavGraph build_nav_graph(const WorldModel& world) {
     l.first = nav.graph.size();
     l.count = static_cast<int>(c.ground.size());
     for (const WorldModel::GroundLevel& g : c.ground) {
-      nav.graph.pos.emplace_back(static_cast<float>((cx + 0.5) * res), static_cast<float>((cy + 0.5) * res), g.z);
+      nav.graph.pos.push_back(node_position(cx, cy, g, res));
       nav.ix.push_back(cx);
       nav.iy.push_back(cy);
       nav.frontier.push_back(g.frontier ? 1 : 0);
       nav.near_obstacle.push_back(g.near_obstacle ? 1 : 0);
+      nav.steep.push_back(0);
+      nav.tight.push_back(g.fits ? 0 : 1);
       nav.alive.push_back(1);
     }
   }
@@ -119,6 +164,7 @@ NavGraph build_nav_graph(const WorldModel& world) {
   nav.graph.targets.assign(static_cast<size_t>(NavGraph::kSlots) * n, -1);
   nav.graph.costs.assign(static_cast<size_t>(NavGraph::kSlots) * n, 0.f);
   const NavEdgeRule rule(cfg);
+  for (int u = 0; u < n; ++u) compute_steepness(nav, rule, u);
   for (int u = 0; u < n; ++u) compute_node_edges(nav, world, rule, u);
   return nav;
 }

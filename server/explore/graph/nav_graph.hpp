@@ -1,5 +1,7 @@
 // The traversability graph: one node per traversable ground level of a column (multi-level), edges to the
-// 8 neighbouring columns when the height change respects the step and slope limits (diagonals only when
+// 8 neighbouring columns when the height change respects the step and slope limits and the target's ground
+// is not steeper than max_slope_deg (per column the step limit alone would pass slopes up to
+// atan(max_step / column), 35 degrees at 0.35 m / 0.5 m) (diagonals only when
 // both orthogonal columns are traversable too, so paths do not squeeze between two corners), and across
 // one never-observed column (lidar ring gaps on the ground) when the column beyond matches.
 // build_nav_graph() builds it from scratch; IncrementalNavGraph (incremental_nav_graph.hpp) keeps one up
@@ -23,6 +25,8 @@ struct NavGraph {
   std::vector<int> ix, iy;          // column of each node
   std::vector<char> frontier;       // the ground level is a frontier
   std::vector<char> near_obstacle;  // a neighbouring column has an obstacle in the clearance band
+  std::vector<char> steep;          // the ground's slope here exceeds max_slope_deg (not entered)
+  std::vector<char> tight;          // the robot's footprint does not fit here (robot_radius_m; not entered)
   // 0: a freed node id (its column changed its levels): no edges, never found or reached. Ids are stable
   // between incremental updates, so freed ones stay until a compaction renumbers the graph.
   std::vector<char> alive;
@@ -47,11 +51,19 @@ struct NavEdgeRule {
   explicit NavEdgeRule(const ExploreConfig& cfg);
   double res;
   float step, slope_tan, penalty, clear;
+  bool limit_surface_slope;
   int max_gap;  // never-observed columns bridged in a row (ring gaps)
   // Column offsets whose data an edge of a node reads (3 x 3 and the bridge lines): a change in a column
   // changes the edges of the nodes in the columns at these offsets from it (the set is symmetric).
   std::vector<std::pair<int, int>> reach;
 };
+
+// Where a ground level's node stands: its column's centre moved by the footprint offset, at the level's height.
+Eigen::Vector3f node_position(int cx, int cy, const WorldModel::GroundLevel& g, double res);
+
+// Recomputes whether node u's ground is steeper than the slope limit (central differences of the heights of
+// its neighbouring columns' levels). Returns whether that changed.
+bool compute_steepness(NavGraph& nav, const NavEdgeRule& rule, int u);
 
 // Recomputes the kSlots edges of node u from the nodes of its neighbouring columns (levels, heights,
 // near_obstacle) and, for bridges, the world's observations. Returns whether any slot changed.

@@ -19,6 +19,8 @@ constexpr float kExclusionRadiusM = 1.0f;
 constexpr float kExclusionHeightM = 1.2f;
 // Points this far (and up to 1.5 m) below a ground level in its own column make it the top of a structure.
 constexpr float kStructureGapM = 0.3f;
+// Footprint: clearance beyond the robot's radius a node moves for (see place_footprint).
+constexpr float kFootprintMarginM = 0.15f;
 // How far into never-observed columns a frontier looks (see recompute_flags).
 constexpr double kFrontierDepthM = 2.0;
 }  // namespace
@@ -66,7 +68,7 @@ size_t WorldModel::add_scan(const Eigen::Isometry3d& T_M_S, std::span<const Eige
       ++dropped;
       continue;
     }
-    insert_ground_point(ix, iy, p.z());
+    insert_ground_point(ix, iy, p);
     insert_surface_point(p, range);
     const float dxy2 = (p.head<2>() - origin.head<2>()).squaredNorm();
     const int hb = static_cast<int>(std::floor((origin.z() - p.z()) / kHeightHistogramBinM));
@@ -120,18 +122,110 @@ std::vector<WorldModel::ColumnIndex> WorldModel::take_changed_columns() {
   return out;
 }
 
-void WorldModel::insert_ground_point(int ix, int iy, float z) {
+void WorldModel::insert_ground_point(int ix, int iy, const Eigen::Vector3f& p) {
   Column& c = columns_.get(ix, iy);
+  const float z = p.z();
   const int iz = static_cast<int>(std::floor(z / config_.ground_bin_m));
   auto it = std::lower_bound(c.bins.begin(), c.bins.end(), iz, [](const ZBin& b, int v) { return b.iz < v; });
   if (it == c.bins.end() || it->iz != iz) {
-    it = c.bins.insert(it, ZBin{iz, z, z, 0});
+    it = c.bins.insert(it, ZBin{iz, z, z, p.x(), p.x(), p.y(), p.y(), 0});
     mark_dirty(ix, iy, c);
   }
   if (z < it->z_min || z > it->z_max) mark_dirty(ix, iy, c);
+  // A grown extent matters only to the footprint of the neighbours (with a footprint model).
+  if (config_.robot_radius_m > 0 && (p.x() < it->x_min || p.x() > it->x_max || p.y() < it->y_min || p.y() > it->y_max))
+    mark_dirty(ix, iy, c);
   it->z_min = std::min(it->z_min, z);
   it->z_max = std::max(it->z_max, z);
+  it->x_min = std::min(it->x_min, p.x());
+  it->x_max = std::max(it->x_max, p.x());
+  it->y_min = std::min(it->y_min, p.y());
+  it->y_max = std::max(it->y_max, p.y());
   ++it->count;
+}
+
+bool WorldModel::footprint_fits(float x, float y, float z) const {
+  const float radius = static_cast<float>(config_.robot_radius_m);
+  if (radius <= 0) return true;
+  const float tol = static_cast<float>(config_.ground_tolerance_m);
+  const float clear = static_cast<float>(config_.clearance_m);
+  const double res = config_.column_size_m;
+  int x0 = 0, x1 = 0, y0 = 0, y1 = 0;
+  if (!grid_index(x - radius, res, &x0) || !grid_index(x + radius, res, &x1) || !grid_index(y - radius, res, &y0) ||
+      !grid_index(y + radius, res, &y1))
+    return false;
+  for (int ix = x0; ix <= x1; ++ix) {
+    for (int iy = y0; iy <= y1; ++iy) {
+      const Column* c = column(ix, iy);
+      if (c == nullptr) continue;
+      for (const ZBin& b : c->bins) {
+        if (!(b.z_max > z + tol + 0.2f && b.z_min < z + clear)) continue;
+        const float ex = std::max({b.x_min - x, 0.f, x - b.x_max}), ey = std::max({b.y_min - y, 0.f, y - b.y_max});
+        if (ex * ex + ey * ey < radius * radius) return false;
+      }
+    }
+  }
+  return true;
+}
+
+// Footprint: the distance from a point in the column to the nearest obstacle (a bin in the clearance band of
+// a neighbouring column, by its points' xy extent); the robot's centre stands at the column centre when that
+// keeps robot_radius_m, else at the best of a 5 x 5 grid of points inside the column (nearest the centre
+// among equals). Obstacles more than a column away are beyond any radius up to half a column plus margin.
+void WorldModel::place_footprint(int ix, int iy, GroundLevel& g) const {
+  g.offset_x = g.offset_y = 0;
+  g.fits = true;
+  const float radius = static_cast<float>(config_.robot_radius_m);
+  if (radius <= 0) return;
+  const float tol = static_cast<float>(config_.ground_tolerance_m);
+  const float clear = static_cast<float>(config_.clearance_m);
+  const double res = config_.column_size_m;
+  const float cx = static_cast<float>((ix + 0.5) * res), cy = static_cast<float>((iy + 0.5) * res);
+  struct Rect {
+    float x0, x1, y0, y1;
+  };
+  std::array<Rect, 64> obstacles;
+  int n = 0;
+  for (int dx = -1; dx <= 1; ++dx) {
+    for (int dy = -1; dy <= 1; ++dy) {
+      if (dx == 0 && dy == 0) continue;
+      const Column* nb = column(ix + dx, iy + dy);
+      if (nb == nullptr) continue;
+      for (const ZBin& b : nb->bins) {
+        if (b.z_max > g.z + tol + 0.2f && b.z_min < g.z + clear && n < static_cast<int>(obstacles.size()))
+          obstacles[n++] = Rect{b.x_min, b.x_max, b.y_min, b.y_max};
+      }
+    }
+  }
+  auto clearance2 = [&](float x, float y) {
+    float best = 1e30f;
+    for (int i = 0; i < n; ++i) {
+      const float ex = std::max({obstacles[i].x0 - x, 0.f, x - obstacles[i].x1});
+      const float ey = std::max({obstacles[i].y0 - y, 0.f, y - obstacles[i].y1});
+      best = std::min(best, ex * ex + ey * ey);
+    }
+    return best;
+  };
+  // The node moves when the centre keeps less than the radius plus a margin (a centre that just touches
+  // leaves the edges to its neighbours pinched), towards the point with the most clearance up to that.
+  const float r2 = radius * radius, want = (radius + kFootprintMarginM) * (radius + kFootprintMarginM);
+  if (clearance2(cx, cy) >= want) return;
+  const float step = static_cast<float>(res) / 5;
+  float best = -1, best_off = 0;
+  for (int i = -2; i <= 2; ++i) {
+    for (int j = -2; j <= 2; ++j) {
+      const float ox = i * step, oy = j * step;
+      const float c2 = std::min(clearance2(cx + ox, cy + oy), want);
+      const float off = ox * ox + oy * oy;
+      if (c2 > best || (c2 == best && off < best_off)) {
+        best = c2;
+        best_off = off;
+        g.offset_x = ox;
+        g.offset_y = oy;
+      }
+    }
+  }
+  g.fits = best >= r2;
 }
 
 void WorldModel::insert_surface_point(const Eigen::Vector3f& p, float range) {
@@ -250,6 +344,14 @@ void WorldModel::recompute_flags(int ix, int iy, Column& c) {
     }
     if (near_obstacle != g.near_obstacle) {
       g.near_obstacle = near_obstacle;
+      log_change(ix, iy, c);
+    }
+    GroundLevel placed = g;
+    place_footprint(ix, iy, placed);
+    if (placed.offset_x != g.offset_x || placed.offset_y != g.offset_y || placed.fits != g.fits) {
+      g.offset_x = placed.offset_x;
+      g.offset_y = placed.offset_y;
+      g.fits = placed.fits;
       log_change(ix, iy, c);
     }
     if (frontier != g.frontier) {

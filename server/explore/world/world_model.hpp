@@ -29,12 +29,18 @@ class WorldModel {
   struct ZBin {
     int iz = 0;          // floor(z / ground_bin_m)
     float z_min = 0, z_max = 0;
+    float x_min = 0, x_max = 0, y_min = 0, y_max = 0;  // extent of its points in the column (footprint)
     uint32_t count = 0;
   };
   struct GroundLevel {
     float z = 0;                 // surface height, metres in M
     bool frontier = false;       // next to a column never observed at this height
     bool near_obstacle = false;  // a neighbouring column has an obstacle within the clearance band
+    // Footprint: where in the column the robot's centre best stands (offset from the column centre, metres)
+    // and whether it keeps robot_radius_m from every obstacle there (false: too tight, not entered).
+    float offset_x = 0, offset_y = 0;
+    bool fits = true;
+    bool operator==(const GroundLevel&) const = default;
   };
   struct Column {
     std::vector<ZBin> bins;             // sorted by iz
@@ -98,6 +104,10 @@ class WorldModel {
   bool frontier_given_up(uint64_t frontier_key) const { return given_up_frontiers_.count(frontier_key) != 0; }
   uint64_t frontier_key(int ix, int iy, float z) const;
 
+  // Whether the robot's footprint (robot_radius_m) fits with its centre at (x, y) on ground at height z: no
+  // obstacle in the clearance band within the radius (points' extents in the columns around). True when
+  // robot_radius_m is 0.
+  bool footprint_fits(float x, float y, float z) const;
   // Whether a voxel is the ground surface of its column (ground does not occlude and is not an obstacle).
   bool is_ground_voxel(const SurfaceVoxel& v) const;
   // Whether a column has any observation in [z - below, z + above].
@@ -110,7 +120,8 @@ class WorldModel {
   const ExploreConfig& config() const { return config_; }
 
  private:
-  void insert_ground_point(int ix, int iy, float z);
+  void insert_ground_point(int ix, int iy, const Eigen::Vector3f& p);
+  void place_footprint(int ix, int iy, GroundLevel& g) const;
   void insert_surface_point(const Eigen::Vector3f& p, float range);
   void recompute_ground(Column& c) const;
   void recompute_flags(int ix, int iy, Column& c);

@@ -115,6 +115,54 @@ TEST(NavGraph, FloorsConnectOnlyThroughTheRamp) {
   }
 }
 
+// A lower floor and an upper deck joined at x = 20, either by a ramp of a given run or by a bare step: the
+// traversability graph joins the levels only when the slope (max_slope_deg) or the step (max_step_m) allows.
+bool levels_joined(double deck_height, double ramp_run) {
+  test::SyntheticWorld world;
+  auto slab = [](double x0, double x1, double z_top) {
+    test::Box b;
+    b.center = Eigen::Vector3d((x0 + x1) / 2, 4, z_top - 0.15);
+    b.half = Eigen::Vector3d((x1 - x0) / 2, 5, 0.15);
+    return b;
+  };
+  world.boxes.push_back(slab(-1, 31, 0.0));
+  world.boxes.push_back(slab(20, 31, deck_height));
+  if (ramp_run > 0) {
+    const double angle = std::atan2(deck_height, ramp_run);
+    test::Box ramp;
+    ramp.half = Eigen::Vector3d(std::hypot(ramp_run, deck_height) / 2, 5, 0.15);
+    ramp.center = Eigen::Vector3d(20 - ramp_run / 2, 4, deck_height / 2 - 0.15 * std::cos(angle));
+    ramp.pitch = -angle;
+    world.boxes.push_back(ramp);
+  }
+  ExploreConfig cfg;
+  cfg.limit_surface_slope = true;
+  WorldModel w(cfg);
+  test::Lidar lidar;
+  lidar.azimuth_step_deg = 1;
+  for (double x = 1; x <= 29; x += 1.0) {
+    const double ground = x >= 20 ? deck_height : (ramp_run > 0 ? deck_height * std::max(0.0, 1 - (20 - x) / ramp_run) : 0);
+    Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+    T.translation() = Eigen::Vector3d(x, 4, ground + 0.72);
+    w.add_scan(T, world.scan(T, lidar, 12, nullptr));
+  }
+  w.update();
+  const NavGraph nav = build_nav_graph(w);
+  const int lower = nav.find_node({3, 4, 0.72}, 1.0, 0.5, 2), upper = nav.find_node({27, 4, deck_height + 0.72}, 1.0, 0.5, 2);
+  EXPECT_GE(lower, 0);
+  EXPECT_GE(upper, 0);
+  if (lower < 0 || upper < 0) return false;
+  EXPECT_NEAR(nav.graph.pos[upper].z(), deck_height, 0.1);
+  return !astar(nav.graph, lower, upper).empty();
+}
+
+TEST(NavGraph, RampWithinSlopeLimitJoinsLevels) { EXPECT_TRUE(levels_joined(2.0, 12.0)); }    // 9.5 degrees
+TEST(NavGraph, TooSteepRampDoesNotJoinLevels) { EXPECT_FALSE(levels_joined(2.0, 2.6)); }     // 37.6 degrees
+TEST(NavGraph, SlopeAboveLimitDoesNotJoinLevels) { EXPECT_FALSE(levels_joined(2.0, 3.46)); }  // 30 degrees > 25
+TEST(NavGraph, SlopeJustWithinLimitJoinsLevels) { EXPECT_TRUE(levels_joined(2.0, 5.5)); }    // 20 degrees
+TEST(NavGraph, StepAboveLimitDoesNotJoinLevels) { EXPECT_FALSE(levels_joined(0.5, 0)); }     // 0.5 m > 0.35 m
+TEST(NavGraph, LowStepJoinsLevels) { EXPECT_TRUE(levels_joined(0.2, 0)); }                   // 0.2 m <= 0.35 m
+
 TEST(OpenPathTsp, NearOptimalAgainstBruteForce) {
   std::mt19937_64 rng(3);
   std::uniform_real_distribution<double> u(0, 20);

@@ -18,7 +18,7 @@ using NodeKey = std::tuple<int, int, float>;  // column and height: what a node 
 NodeKey key_of(const NavGraph& nav, int u) { return {nav.ix[u], nav.iy[u], nav.graph.pos[u].z()}; }
 
 struct CanonicalGraph {
-  std::vector<std::tuple<NodeKey, bool, bool>> nodes;  // node, frontier, near obstacle
+  std::vector<std::tuple<NodeKey, bool, bool, bool, bool>> nodes;  // node, frontier, near obstacle, steep, tight
   std::vector<std::tuple<NodeKey, NodeKey, float>> edges;
   bool operator==(const CanonicalGraph&) const = default;
 };
@@ -32,7 +32,7 @@ CanonicalGraph canonical(const NavGraph& nav) {
       continue;
     }
     ++live;
-    c.nodes.emplace_back(key_of(nav, u), nav.frontier[u] != 0, nav.near_obstacle[u] != 0);
+    c.nodes.emplace_back(key_of(nav, u), nav.frontier[u] != 0, nav.near_obstacle[u] != 0, nav.steep[u] != 0, nav.tight[u] != 0);
     for (int e = nav.graph.offsets[u]; e < nav.graph.offsets[u + 1]; ++e) {
       const int v = nav.graph.targets[e];
       if (v < 0) continue;
@@ -94,6 +94,8 @@ void expect_same_as_scratch(WorldModel& world, IncrementalNavGraph& inc) {
 TEST(IncrementalNavGraph, EqualsScratchWhileScanningTwoFloors) {
   const test::SyntheticWorld building = test::SyntheticWorld::two_floors();
   ExploreConfig cfg;
+  cfg.limit_surface_slope = true;
+  cfg.robot_radius_m = 0.3;
   WorldModel world(cfg);
   IncrementalNavGraph inc(cfg);
   test::Lidar lidar;
@@ -130,6 +132,8 @@ TEST(IncrementalNavGraph, EqualsScratchWhileScanningTwoFloors) {
 TEST(IncrementalNavGraph, EqualsScratchUnderRandomClutter) {
   ExploreConfig cfg;
   cfg.footprint_fill_radius_m = 2;
+  cfg.limit_surface_slope = true;
+  cfg.robot_radius_m = 0.3;
   WorldModel world(cfg);
   IncrementalNavGraph inc(cfg);
   std::mt19937_64 rng(7);
