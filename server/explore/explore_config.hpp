@@ -60,6 +60,10 @@ struct ExploreConfig {
   double cell_size_z_m = 5;
   int cell_min_uncovered = 8;   // a cell with at least this many uncovered surface voxels is exploring
   int cell_min_frontiers = 2;   // ... or at least this many ground frontiers
+  // An exploring cell no agent can reach at all (no reachable roadmap node anywhere) for this long is
+  // abandoned: explored from then on, counted in PlanResult::cells_abandoned_unreachable. Until then it
+  // blocks completion (agents wait), so completion never hides a cell that was merely cut off for a moment.
+  double cell_unreachable_abandon_s = 30;
 
   // --- Local planner -------------------------------------------------------------------------------------
   double local_horizon_half_xy_m = 15;  // local horizon: a box of 30 m x 30 m around the agent ...
