@@ -6,7 +6,6 @@
 #include <unordered_map>
 
 #include "server/explore/global/global_planner.hpp"
-#include "server/explore/graph/incremental_nav_graph.hpp"
 #include "server/explore/graph/nav_graph.hpp"
 #include "server/explore/local/local_planner.hpp"
 #include "server/explore/world/grid_alignment.hpp"
@@ -44,9 +43,7 @@ const char* to_string(AgentStatus s) {
 const char* to_string(PlanMode m) { return m == PlanMode::kCooperative ? "cooperative" : "independent"; }
 
 SubmapPlanner::SubmapPlanner(const ExploreConfig& config)
-    : config_(config),
-      world_(std::make_unique<WorldModel>(config)),
-      nav_(std::make_unique<IncrementalNavGraph>(config)) {}
+    : config_(config), world_(std::make_unique<WorldModel>(config)) {}
 SubmapPlanner::~SubmapPlanner() = default;
 SubmapPlanner::SubmapPlanner(SubmapPlanner&&) noexcept = default;
 SubmapPlanner& SubmapPlanner::operator=(SubmapPlanner&&) noexcept = default;
@@ -113,8 +110,7 @@ PathResult SubmapPlanner::plan_path(const Eigen::Vector3d& from_M, const Eigen::
     return r;
   }
   world_->update();
-  nav_->update(*world_);
-  const NavGraph& nav = nav_->nav();
+  const NavGraph nav = build_nav_graph(*world_);
   const int s = nav.find_node(to_G(from_M), kGroundBelowPose, kGroundAbovePose, kGroundSearchCells);
   const int t = nav.find_node(to_G(to_M), kGroundBelowPose, kGroundAbovePose, kGroundSearchCells);
   if (s < 0 || t < 0) {
@@ -190,9 +186,8 @@ PlanResult SubmapPlanner::plan(double now_s, std::span<const AgentId> agent_ids,
   ++plan_count_;
   const auto t_world = std::chrono::steady_clock::now();
   world_->update();
-  nav_->update(*world_);
-  const NavGraph& nav = nav_->nav();
-  const Roadmap& roadmap = nav_->roadmap();
+  const NavGraph nav = build_nav_graph(*world_);
+  const Roadmap roadmap = build_roadmap(nav, std::max(1, static_cast<int>(std::lround(config_.roadmap_block_m / config_.column_size_m))));
   result.world_ms = ms_since(t_world);
 
   for (const auto& [key, counts] : world_->cells()) {
