@@ -18,7 +18,18 @@ def _ratio(cells, world, n, ours, base, key):
     return ma / mb, ma, mb
 
 
-def _ratio_target(cells, worlds, base, limit, paper):
+def _loose_ratio(cells, world, n, ours, base, key):
+    """Ratio of the means over the runs that have the figure (for stand-ins); None when either has none."""
+    a, b = cells.get((world, n, ours)), cells.get((world, n, base))
+    if a is None or b is None:
+        return None, None, None
+    ma, mb = a.stat(key)[0], b.stat(key)[0]
+    if ma is None or mb is None or mb <= 0:
+        return None, ma, mb
+    return ma / mb, ma, mb
+
+
+def _ratio_target(cells, worlds, base, limit, paper, level_pct):
     measured, verdicts = [], []
     for w in worlds:
         for n in (2, 3):
@@ -27,16 +38,19 @@ def _ratio_target(cells, worlds, base, limit, paper):
                 measured.append(f"{w} N={n}: {r:.2f}x ({ma:.0f} / {mb:.0f} s)")
                 verdicts.append(r <= limit)
                 continue
-            # Stand-in when no run finished: the explored volume at the end (here larger is better).
+            # Stand-ins when no run finished: the time to the level (smaller is better) and the explored
+            # volume at the end (larger is better), over the runs that have them.
             if (w, n, "mui-tare") not in cells:
                 continue
             verdicts.append(None)
-            vr, va, vb = _ratio(cells, w, n, "mui-tare", base, "explored_m3")
+            text = f"{w} N={n}: no complete exploration"
+            tr, ta, tb = _loose_ratio(cells, w, n, "mui-tare", base, "time_to_level_s")
+            if tr is not None:
+                text += f"; time to {level_pct:g} % {tr:.2f}x ({ta:.0f} / {tb:.0f} s)"
+            vr, va, vb = _loose_ratio(cells, w, n, "mui-tare", base, "explored_m3")
             if vr is not None:
-                measured.append(f"{w} N={n}: no complete exploration; explored volume at the end {vr:.2f}x "
-                                f"({va:.0f} / {vb:.0f} m3)")
-            else:
-                measured.append(f"{w} N={n}: no complete exploration")
+                text += f"; explored volume at the end {vr:.2f}x ({va:.0f} / {vb:.0f} m3)"
+            measured.append(text)
     if not verdicts:
         return "not measurable (no N=2/3 cells)", "not measurable"
     if any(v is None for v in verdicts):
@@ -69,10 +83,10 @@ def evaluate(cells, worlds, strategies, level_pct):
         rows.append(("Every strategy explores >= 95 % (N=2, 3)", "no runs with a report", "not measurable"))
     # 2, 3. Exploration time ratios.
     if "mui-tare" in strategies and "mtare" in strategies:
-        text, verdict = _ratio_target(cells, worlds, "mtare", 0.75, "0.66x and 0.51x in the garage")
+        text, verdict = _ratio_target(cells, worlds, "mtare", 0.75, "0.66x and 0.51x in the garage", level_pct)
         rows.append(("mui-tare exploration time <= 0.75x mtare at N=2 and N=3", text, verdict))
     if "mui-tare" in strategies and "trust" in strategies:
-        text, verdict = _ratio_target(cells, worlds, "trust", 0.9, "0.78x at N=2, 0.88x at N=3")
+        text, verdict = _ratio_target(cells, worlds, "trust", 0.9, "0.78x at N=2, 0.88x at N=3", level_pct)
         rows.append(("mui-tare exploration time <= 0.9x trust", text, verdict))
     # 4. Wrong merges.
     def merges_of(strategy, world=None):
