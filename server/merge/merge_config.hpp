@@ -71,10 +71,6 @@ struct MergeConfig {
   // L counts keyframe pairs, and an agent turning on the spot makes several keyframes of one place (the
   // garage's half-turn-symmetric corners matched at L = 7 within 3 m).
   double min_overlap_extent_m = 8.0;
-  // ... and w of eq. 1 must reach merge_threshold with L counting only pairs whose keyframes lie this far
-  // from those of the pairs counted before, on both sides (a garage half-turn alias merged at L = 7 with
-  // three pairs of one spot).
-  double distinct_place_m = 1.0;
   // Negative evidence (mui-tare only): a keyframe that T predicts within contradiction_radius_m of a
   // keyframe of the other segment but whose descriptor does not match contradicts T. The candidate is
   // rejected once it has min_contradictions and they outnumber the pairs found since detection by more

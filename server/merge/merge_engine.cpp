@@ -356,26 +356,8 @@ struct MergeEngine::Impl {
   bool merge_ready(const Candidate& c) const {
     if (w_of(c) < cfg.merge_threshold) return false;
     if (cfg.strategy != MergeStrategy::kMuiTare) return true;
-    return distinct_places_w(c) >= cfg.merge_threshold && overlap_extent_m(c) >= cfg.min_overlap_extent_m &&
-           c.distinctive >= cfg.min_distinctive_pairs && distinctive_now(c) >= cfg.min_distinctive_pairs;
-  }
-
-  // Eq. 1 with L counting distinct places only: a pair counts when both its keyframes lie at least
-  // distinct_place_m from those of every pair counted before (an agent turning on the spot makes several
-  // keyframes of one place; they do not lengthen the overlap). The mean squared distance is kept.
-  double distinct_places_w(const Candidate& c) const {
-    std::vector<std::pair<Eigen::Vector3d, Eigen::Vector3d>> counted;
-    for (const auto& p : c.pairs) {
-      const Eigen::Vector3d pa = kf(c.a, p.query_index).position_A();
-      const Eigen::Vector3d pb = kf(c.b, p.target_index).position_A();
-      const bool near = std::any_of(counted.begin(), counted.end(), [&](const auto& q) {
-        return (q.first - pa).norm() < cfg.distinct_place_m || (q.second - pb).norm() < cfg.distinct_place_m;
-      });
-      if (!near) counted.emplace_back(pa, pb);
-    }
-    const int L = static_cast<int>(counted.size());
-    const double sq = c.L() > 0 ? c.sq_sum * L / c.L() : 0.0;
-    return inner_connection(sq, L, cfg.C_w, cfg.eps);
+    return overlap_extent_m(c) >= cfg.min_overlap_extent_m && c.distinctive >= cfg.min_distinctive_pairs &&
+           distinctive_now(c) >= cfg.min_distinctive_pairs;
   }
 
   // How far apart the overlap's keyframes lie, the smaller of the two sides (diagonal of their bounding
