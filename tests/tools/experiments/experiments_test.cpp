@@ -120,7 +120,7 @@ TEST(Experiments, RefusesBadOptionsWithAReason) {
       {"--time-cap", "0"},        {"--jobs", "0"},            {"--level", "150"},
       {"--sim-args", "--seed 3"}, {"--no-such-option"},       {"--sim-args", "\"unclosed"},
       {"--bandwidths", "500"},    {"--bandwidths", "x"},      {"--fault-study", "--bandwidths", "2000"},
-      {"--fault-study", "--loss", "0"}, {"--fault-study", "--reboot-at", "100"},
+      {"--fault-study", "--loss", "0"}, {"--fault-study", "--reboot-at", "500"},
       {"--fault-study", "--sim-args", "--loss 0.2"},      {"--bandwidths", "2000", "--sim-args", "--bandwidth 9"},
   };
   for (const auto& args : bad) {
