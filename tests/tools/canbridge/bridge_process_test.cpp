@@ -223,15 +223,24 @@ void send_from(const char* from_ip, uint16_t port, const std::vector<uint8_t>& d
 TEST_F(UdpBridges, DatagramsFromHostsOutsideTheAllowListAreDropped) {
   auto rx = open_bus(a_);
   ASSERT_TRUE(wait_bus_sockets(a_, 3));
-  send_from("127.0.0.3", port_a_, one_frame_datagram(0x301));  // default allow-list: the peer's host only
-  send_from("127.0.0.1", port_a_, one_frame_datagram(0x302));
+  // Default allow-list: the peer's host only. UDP promises nothing (a clean-clone CI run once lost the
+  // first pair under load), so the pair is sent again until the allowed frame arrives; every pair the
+  // bridge got adds one drop and one frame on the bus.
   can::Frame f{};
-  ASSERT_TRUE(rx->wait_readable(3000));
+  bool got_first = false;
+  for (int attempt = 0; attempt < 3 && !got_first; ++attempt) {
+    send_from("127.0.0.3", port_a_, one_frame_datagram(0x301));
+    send_from("127.0.0.1", port_a_, one_frame_datagram(0x302));
+    got_first = rx->wait_readable(3000);
+  }
+  ASSERT_TRUE(got_first) << bridge_stats(*bridge_a_);
   ASSERT_EQ(rx->receive(f, nullptr), can::ReceiveResult::kFrame);
   EXPECT_EQ(f.can_id, 0x302u);  // the one from outside never reached the bus
+  std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  while (rx->receive(f, nullptr) == can::ReceiveResult::kFrame) EXPECT_EQ(f.can_id, 0x302u);  // late repeats
   const std::string s = bridge_stats(*bridge_a_);
-  EXPECT_EQ(stat_value(s, "not_allowed"), 1) << s;
-  EXPECT_EQ(stat_value(s, "bus_tx"), 1) << s;
+  EXPECT_GE(stat_value(s, "not_allowed"), 1) << s;
+  EXPECT_EQ(stat_value(s, "not_allowed"), stat_value(s, "bus_tx")) << s;
 
   // An explicit allow-list replaces the default.
   bridge_a_->signal(SIGTERM);
