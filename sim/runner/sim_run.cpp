@@ -9,6 +9,7 @@
 #include <map>
 #include <optional>
 #include <stdexcept>
+#include <utility>
 
 #include "firmware/core/agent.hpp"
 #include "server/app/server.hpp"
@@ -519,16 +520,11 @@ struct SimRun::Impl {
       rec.agents = {m.a.agent, m.b.agent};
       rec.time_s = m.time_s;
       rec.verification_distance_m = m.verification_distance_m;
+      std::optional<Eigen::Isometry3d> T_true;
       auto ta = T_W_segment.find({m.a.agent, m.a.session});
       auto tb = T_W_segment.find({m.b.agent, m.b.session});
-      if (ta != T_W_segment.end() && tb != T_W_segment.end()) {
-        const server::MergeError e = server::merge_error(ta->second.inverse() * tb->second, m.T_Aa_Ab);
-        rec.trans_err_m = e.trans_err_m;
-        rec.rot_err_deg = e.rot_err_deg;
-        rec.wrong = e.wrong;
-      }
-      if (rec.wrong) ++rep.wrong_merges;
-      rep.merges.push_back(rec);
+      if (ta != T_W_segment.end() && tb != T_W_segment.end()) T_true = ta->second.inverse() * tb->second;
+      server::add_merge(rep, std::move(rec), m.T_Aa_Ab, T_true);
     }
     const double secs = std::max(1e-9, rep.sim_time_s);
     for (const auto& r : robots) {
