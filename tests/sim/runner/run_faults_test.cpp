@@ -8,15 +8,12 @@
 #include <string>
 
 #include "sim/runner/sim_run.hpp"
+#include "tests/sim/runner/run_dir.hpp"
 
 namespace muitare::sim {
 namespace {
 
-std::string out_dir(const std::string& name) {
-  auto dir = std::filesystem::temp_directory_path() / ("muitare-runf-" + name + "-" + std::to_string(::getpid()));
-  std::filesystem::remove_all(dir);
-  return dir.string();
-}
+std::string out_dir(const std::string& name) { return fresh_run_dir("muitare-runf", name); }
 
 RunOptions small_run(const std::string& name, int agents, double cap_s) {
   RunOptions o;

@@ -1,5 +1,6 @@
 // End-to-end: simulator + firmware cores + server over the in-process CAN bus, small world, fixed seeds.
 #include "sim/runner/sim_run.hpp"
+#include "tests/sim/runner/run_dir.hpp"
 
 #include <gtest/gtest.h>
 
@@ -10,11 +11,7 @@
 namespace muitare::sim {
 namespace {
 
-std::string out_dir(const std::string& name) {
-  auto dir = std::filesystem::temp_directory_path() / ("muitare-run-" + name + "-" + std::to_string(::getpid()));
-  std::filesystem::remove_all(dir);
-  return dir.string();
-}
+std::string out_dir(const std::string& name) { return fresh_run_dir("muitare-run", name); }
 
 RunOptions small_run(const std::string& name, server::Strategy strategy, int agents, double cap_s) {
   RunOptions o;
