@@ -4,7 +4,7 @@
 // acted upon, heartbeats at their rate, and nothing allocates after init().
 #include "firmware/core/agent.hpp"
 #include "firmware/core/drive/can_drive.hpp"
-#include "firmware/core/drive/wheel_odometry.hpp"
+#include "firmware/core/drive/drive_odometry.hpp"
 
 #include <gtest/gtest.h>
 
@@ -471,7 +471,7 @@ TEST(Agent, FuzzedPathMessagesAreRejectedAndCounted) {
 }
 
 TEST(WheelOdometry, IntegratesArcsAndSkipsGaps) {
-  WheelOdometryIntegrator odo(500);
+  DriveOdometry odo;  // wheel odometry only: planar
   protocol::WheelOdometry m;
   m.forward_mps = 1.0f;
   m.yaw_rate_rps = static_cast<float>(M_PI) / 10.0f;  // a half circle in 10 s, radius 3.18 m

@@ -12,7 +12,6 @@
 #include <Eigen/Geometry>
 
 #include "firmware/core/drive/drive_odometry.hpp"
-#include "firmware/core/drive/wheel_odometry.hpp"
 #include "shared/bus/mem/mem_bus.hpp"
 #include "shared/protocol/messages.hpp"
 #include "sim/hil/imu_model.hpp"
@@ -53,7 +52,7 @@ Tracking drive_campus(uint64_t seed, double seconds, bool imu) {
   NoLidar lidar;
   SimulatedHardware hw(sim, drives, lidar, imu);
   firmware::DriveOdometry fused;
-  firmware::WheelOdometryIntegrator planar;
+  firmware::DriveOdometry planar;  // never given an attitude: planar
   Tracking r;
   bool started = false;
   Eigen::Isometry3d T_W_start = Eigen::Isometry3d::Identity();  // gravity-aligned start frame (yaw only)

@@ -7,7 +7,7 @@
 #include <cmath>
 #include <vector>
 
-#include "firmware/core/drive/wheel_odometry.hpp"
+#include "firmware/core/drive/drive_odometry.hpp"
 #include "shared/protocol/messages.hpp"
 #include "sim/hil/drive_bus.hpp"
 #include "sim/hil/drive_node.hpp"
@@ -236,7 +236,7 @@ TEST(DriveNode, OdometryStampsWrapAtTheDriveClock) {
 TEST(DriveNode, IntegratedWheelOdometryReproducesTheOdometryTrack) {
   RecordingPort port;
   DriveNode node(port, config());
-  firmware::WheelOdometryIntegrator integrator;
+  firmware::DriveOdometry integrator;  // never given an attitude: planar
   OdometrySample o;
   o.x = 1.0;
   o.y = -2.0;

@@ -17,7 +17,7 @@
 
 #include <nlohmann/json.hpp>
 
-#include "firmware/core/drive/wheel_odometry.hpp"
+#include "firmware/core/drive/drive_odometry.hpp"
 #include "shared/bus/open_port.hpp"
 #include "shared/protocol/messages.hpp"
 #include "tests/tools/process.hpp"
@@ -125,7 +125,7 @@ TEST_F(HilProcess, DrivesOnCommandPublishesOdometryAndLidarAndStopsCleanly) {
   auto agent = bus::open_os_port("bus:" + bus_name_, bus::PortOptions{}, &err);
   ASSERT_NE(agent, nullptr) << err.c_str();
   // Wait (bounded) until the drive of robot 1 talks: the world is built.
-  firmware::WheelOdometryIntegrator integrator;
+  firmware::DriveOdometry integrator;  // never given an attitude: planar
   can::Frame f;
   int odometry = 0, odometry_moving = 0;
   protocol::DriveStatus status;

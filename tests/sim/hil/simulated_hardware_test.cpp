@@ -7,7 +7,7 @@
 
 #include <Eigen/Geometry>
 
-#include "firmware/core/drive/wheel_odometry.hpp"
+#include "firmware/core/drive/drive_odometry.hpp"
 #include "shared/bus/mem/mem_bus.hpp"
 #include "shared/protocol/messages.hpp"
 #include "sim/hil/simulated_hardware.hpp"
@@ -38,7 +38,7 @@ TEST(SimulatedHardware, CommandsMoveTheVehicleAndOdometryComesBack) {
   DriveBus drives(*drive_port, 2, DriveNodeConfig{});
   CountingLidar lidar;
   SimulatedHardware hw(sim, drives, lidar);
-  firmware::WheelOdometryIntegrator integrator;
+  firmware::DriveOdometry integrator;  // never given an attitude: planar
   bool integrate = false;  // the agent starts integrating once the vehicles settled on their skids
   int odometry_frames = 0, status_frames = 0;
   protocol::DriveStatus last_status;
