@@ -236,6 +236,13 @@ int main(int argc, char** argv) {
                      o.attitude_rejected, split.drive_malformed(), static_cast<double>(p.x), static_cast<double>(p.y),
                      static_cast<double>(split.odometry().z()), static_cast<double>(p.yaw),
                      static_cast<double>(split.odometry().roll()), static_cast<double>(split.odometry().pitch()));
+        const GyroHeading& h = split.odometry().heading();
+        const GyroHeadingCounters& g = h.counters();
+        std::fprintf(stderr,
+                     "muitare-agent: heading wheel_steps=%u gyro_steps=%u gyro_implausible=%u no_gyro=%u "
+                     "bias_samples=%u bias_refused=%u gyro_bias=%.5f rad/s%s\n",
+                     g.wheel_steps, g.gyro_steps, g.gyro_implausible, g.no_gyro_steps, g.bias_samples, g.bias_refused,
+                     static_cast<double>(h.bias_rps()), h.bias_known() ? "" : " (not yet learnt)");
       }
       if (lidar != nullptr) {
         const sensor::Vlp16Counters& l = lidar->counters();

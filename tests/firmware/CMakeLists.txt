@@ -10,7 +10,7 @@ muitare_test(test_fw_core
 muitare_embedded(test_fw_core)
 
 # The CAN drive's 3D odometry (wheel odometry + the drive board's attitude) on constructed inputs.
-muitare_test(test_fw_drive SOURCES core/drive_odometry_test.cpp LIBS muitare_firmware muitare_protocol Eigen3::Eigen)
+muitare_test(test_fw_drive SOURCES core/drive_odometry_test.cpp core/drive_heading_test.cpp LIBS muitare_firmware muitare_protocol Eigen3::Eigen)
 muitare_embedded(test_fw_drive)
 
 # The whole agent against a fake server; its own binary because it interposes malloc.

@@ -8,8 +8,8 @@
 //
 // Rotation convention (REP-103, the Attitude message's): R_A_B = Rz(yaw) * Ry(pitch) * Rx(roll),
 // positive pitch = nose down. Heading comes from the wheels (their yaw rate is the rate of the heading
-// about gravity's z); the message's gyro yaw rate is kept for a heading filter but not fused: in the
-// simulator the wheels' heading drifts less than a MEMS gyro's bias would (docs/hil.md).
+// about gravity's z), aided by the message's gyro rate where the two disagree (wheel slip) once the
+// gyro's bias was learnt at a standstill: GyroHeading (gyro_heading.hpp) chooses per step.
 //
 // An attitude older than max_attitude_age_ms at an odometry step (an IMU that went quiet) is not used:
 // that step is planar (roll = pitch = 0) and counted, so a dead IMU degrades to the old planar
@@ -21,6 +21,7 @@
 
 #include <cstdint>
 
+#include "firmware/core/drive/gyro_heading.hpp"
 #include "firmware/core/fw_math.hpp"
 #include "shared/core/geometry.hpp"
 #include "shared/protocol/messages.hpp"
@@ -30,6 +31,7 @@ namespace muitare::firmware {
 struct DriveOdometryConfig {
   uint16_t max_gap_ms = 500;           // odometry gap not integrated across (a drive reboot, an outage)
   uint16_t max_attitude_age_ms = 200;  // an attitude older than this at an odometry step is not used
+  GyroHeadingConfig gyro;              // gyro-aided heading (gyro.enabled = false: the wheels' alone)
 };
 
 struct DriveOdometryCounters {
@@ -44,7 +46,8 @@ struct DriveOdometryCounters {
 
 class DriveOdometry {
  public:
-  explicit DriveOdometry(const DriveOdometryConfig& config = DriveOdometryConfig{}) : config_(config) {}
+  explicit DriveOdometry(const DriveOdometryConfig& config = DriveOdometryConfig{})
+      : config_(config), heading_(config.gyro) {}
 
   // The latest attitude; used by the next odometry steps while fresh.
   void add(const protocol::Attitude& m) {
@@ -56,6 +59,7 @@ class DriveOdometry {
     have_attitude_ = true;
     roll_ = m.roll_rad;
     pitch_ = m.pitch_rad;
+    gyro_z_ = m.yaw_rate_rps;  // checked (finite) where used
     attitude_ms_ = m.stamp_ms;
     ++counters_.attitudes;
   }
@@ -82,7 +86,8 @@ class DriveOdometry {
       return false;
     }
     const float dt = static_cast<float>(dt_ms) * 0.001f;
-    const float heading_mid = yaw_ + 0.5f * m.yaw_rate_rps * dt;
+    const float rate = heading_.heading_rate(m.forward_mps, m.yaw_rate_rps, tilted, gyro_z_, roll_, pitch_, dt);
+    const float heading_mid = yaw_ + 0.5f * rate * dt;
     const float pitch_mid = 0.5f * (last_pitch_ + pitch_now);
     float sh, ch, sp, cp;
     fmath::sincos(heading_mid, sh, ch);
@@ -91,7 +96,7 @@ class DriveOdometry {
     x_ += d * cp * ch;
     y_ += d * cp * sh;
     z_ -= d * sp;  // positive pitch is nose down
-    yaw_ = fmath::wrap_pi(yaw_ + m.yaw_rate_rps * dt);
+    yaw_ = fmath::wrap_pi(yaw_ + rate * dt);
     last_pitch_ = pitch_now;
     ++counters_.odometry_steps;
     if (tilted) {
@@ -125,6 +130,7 @@ class DriveOdometry {
   float roll() const { return roll_used_; }
   float pitch() const { return pitch_used_; }
   const DriveOdometryCounters& counters() const { return counters_; }
+  const GyroHeading& heading() const { return heading_; }
 
  private:
   // The latest attitude is fresh at odometry stamp `ms` when it is at most max_attitude_age_ms older
@@ -141,9 +147,11 @@ class DriveOdometry {
   uint16_t last_ms_ = 0, attitude_ms_ = 0;
   float x_ = 0, y_ = 0, z_ = 0, yaw_ = 0;
   float roll_ = 0, pitch_ = 0;            // latest attitude received
+  float gyro_z_ = 0;                      // its gyro rate about the base's z
   float roll_used_ = 0, pitch_used_ = 0;  // attitude of the last integrated step (the pose's tilt)
   float last_pitch_ = 0;                  // pitch at the previous odometry stamp (midpoint rule)
   DriveOdometryCounters counters_;
+  GyroHeading heading_;
 };
 
 }  // namespace muitare::firmware
