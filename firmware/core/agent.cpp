@@ -52,8 +52,10 @@ Status Agent::init(const AgentConfig& cfg, TimeUs now) {
   initialized_ = false;
   const Pose3f& m = cfg.T_base_sensor;
   if (!plausible(m) || cfg.scan.max_range_m > 300.0f || cfg.link.bandwidth_bytes_per_s == 0 ||
-      cfg.link.burst_bytes < protocol::keyframe_chunk_bytes(config::kPointsPerChunk) ||
-      cfg.link.heartbeat_period_us == 0 || !(cfg.keyframe.min_distance_m >= 0.0f) ||
+      cfg.link.points_per_chunk > config::kPointsPerChunk ||
+      static_cast<size_t>(cfg.link.points_per_chunk) * protocol::kMaxChunksPerKeyframe < config::kMaxKeyframePoints ||
+      cfg.link.burst_bytes < protocol::keyframe_chunk_bytes(cfg.link.points_per_chunk) ||
+      cfg.link.heartbeat_period_us == 0 || cfg.link.isotp_n_bs_us < 1000 || !(cfg.keyframe.min_distance_m >= 0.0f) ||
       !(cfg.keyframe.min_rotation_rad >= 0.0f))
     return Status::kInvalidArgument;
   Status st = downsampler_.configure(cfg.scan);
@@ -92,6 +94,9 @@ Status Agent::init(const AgentConfig& cfg, TimeUs now) {
   have_control_ = false;
   last_command_ = VelocityCommand{};
   next_keyframe_id_ = 0;
+  path_accepted_ = false;
+  have_keyframe_stamp_ = false;
+  last_keyframe_stamp_ = 0;
   initialized_ = true;
   return Status::kOk;
 }
@@ -138,13 +143,24 @@ void Agent::on_end_of_scan(TimeUs stamp) {
   if (!scan_open_) downsampler_.begin_scan();  // a scan without chunks: an empty keyframe if selected
   scan_open_ = false;                          // the grid stays readable until the next chunk
   KeyframeCounters& k = counters_.keyframe;
+  // No path yet this session: the server may not have this agent's map (its first keyframe lost), so
+  // one keyframe every unplanned_keyframe_us even standing still, until a plan arrives.
+  const TimeUs unplanned = cfg_.keyframe.unplanned_keyframe_us;
+  if (!path_accepted_ && unplanned != 0 && have_keyframe_stamp_ && stamp >= last_keyframe_stamp_ &&
+      stamp - last_keyframe_stamp_ >= unplanned)
+    selector_.force_next();
+  const bool forced = selector_.forced();
   if (!have_odom_) {
     ++k.skipped_no_pose;
   } else if (!selector_.select(T_A_B_)) {
     ++k.skipped_no_motion;
   } else {
     ++k.made;
+    if (forced) ++k.made_without_motion;
+    last_keyframe_stamp_ = stamp;
+    have_keyframe_stamp_ = true;
     KeyframeRecord& r = outbox_.reserve(k);
+    r.points_per_chunk = cfg_.link.points_per_chunk;
     r.id = next_keyframe_id_++;
     r.stamp_us = stamp;
     r.T_A_S = compose(T_A_B_, cfg_.T_base_sensor);
@@ -233,6 +249,9 @@ void Agent::handle_command(const protocol::ControlCommand& cmd, TimeUs now) {
         if (estop_) {
           ack.code = Status::kBusy;
         } else {
+          // Idempotent: the server re-sends kStart while heartbeats say idle (its first one lost), and
+          // a repeat changes nothing. (The first scan after boot is always a keyframe; if that one is
+          // lost, the unplanned-keyframe timer in on_end_of_scan sends another.)
           mode_ = Mode::kExploring;
         }
         break;
@@ -270,6 +289,11 @@ void Agent::handle_path(const protocol::Path& p, TimeUs now) {
   } else if (estop_ || mode_ != Mode::kExploring) {
     ack.code = Status::kBusy;
     ++f.paths_rejected_not_running;
+  } else if (follower_.has_seq() && p.sequence == follower_.seq()) {
+    // The server re-sent the path it has no acknowledgement of (ours was lost): it is the one we have,
+    // so acknowledge it again and keep following without restarting.
+    ack.code = Status::kOk;
+    ++f.paths_duplicate;
   } else {
     path_cmd_.seq = p.sequence;
     path_cmd_.speed_limit_mps = 0.0f;
@@ -291,12 +315,14 @@ void Agent::handle_path(const protocol::Path& p, TimeUs now) {
       }
       ack.code = follower_.offer(path_cmd_);
     }
-    if (ack.code == Status::kOk)
+    if (ack.code == Status::kOk) {
       ++f.paths_accepted;
-    else if (ack.code == Status::kStale)
+      path_accepted_ = true;
+    } else if (ack.code == Status::kStale) {
       ++f.paths_rejected_stale;
-    else
+    } else {
       ++f.paths_rejected_malformed;
+    }
   }
   link_.send_ack(port_, ack, now, counters_.link);
 }

@@ -150,6 +150,9 @@ class Agent {
   bool have_control_ = false;
   VelocityCommand last_command_{};
   uint32_t next_keyframe_id_ = 0;
+  bool path_accepted_ = false;        // a path of this session was accepted (the server has our map)
+  bool have_keyframe_stamp_ = false;
+  TimeUs last_keyframe_stamp_ = 0;    // scan stamp of the last keyframe made
 
   AgentCounters counters_{};
   TaskStats ingest_stats_{};

@@ -26,6 +26,11 @@ struct KeyframeConfig {
   float min_distance_m = 1.0f;     // a new keyframe once the base moved this far since the last one,
   float min_rotation_rad = 0.35f;  // or turned this much (about 20 degrees)
   TimeUs max_age_us = 2'000'000;   // a keyframe still unsent after this long is dropped as stale
+  // Until the first path of this session is accepted, a keyframe at least this often even without
+  // motion (0 = never): the server plans only for agents it has a keyframe of, and an agent without a
+  // plan never moves, so a lost first keyframe (the first scan after boot always is one) would
+  // otherwise leave it idle for good. Once a path was accepted the server evidently has its map.
+  TimeUs unplanned_keyframe_us = 2'000'000;
 };
 
 struct LinkConfig {
@@ -34,6 +39,15 @@ struct LinkConfig {
   TimeUs heartbeat_period_us = 500'000;     // 2 Hz heartbeat
   TimeUs pose_period_us = 100'000;          // 10 Hz OdometryPose to the server (0 = never)
   bool can_fd = true;                       // CAN FD frames (64 B) or classic (8 B)
+  // ISO-TP N_Bs (wait for the server's flow control). The ISO default of 1 s stalls the keyframe
+  // stream for a second per lost flow-control frame; the server answers within a poll (a few ms).
+  uint32_t isotp_n_bs_us = 250'000;
+  // Points per keyframe chunk (4..config::kPointsPerChunk: at most 256 chunks per keyframe). Each
+  // chunk is one ISO-TP message, lost whole with any one of its frames: at 10 % frame loss a 160-point
+  // chunk (16 frames + flow control) arrives 17 % of the time, a 40-point one (5 + 1) 53 %. But every
+  // chunk waits for one flow-control round trip, so 26 small chunks per keyframe instead of 7 slow
+  // the stream (keyframes pushed out of the queue, partial keyframes, fewer merges: docs/faults.md).
+  uint16_t points_per_chunk = config::kPointsPerChunk;
 };
 
 struct FollowerConfig {

@@ -27,6 +27,7 @@ struct ScanCounters {
 struct KeyframeCounters {
   uint32_t made = 0;              // scans selected as keyframes
   uint32_t skipped_no_motion = 0; // scans not selected (moved too little)
+  uint32_t made_without_motion = 0; // of made: forced (kStart, or no path yet past unplanned_keyframe_us)
   uint32_t skipped_no_pose = 0;   // scans ended before any valid odometry
   uint32_t sent = 0;              // keyframes whose every chunk went out
   uint32_t dropped_stale = 0;     // unsent past max_age_us
@@ -43,6 +44,7 @@ struct FollowerCounters {
   uint32_t paths_rejected_stale = 0;      // sequence number not newer than the current one
   uint32_t paths_rejected_not_running = 0;// arrived while idle, stopped or e-stopped (not followed)
   uint32_t paths_rejected_session = 0;    // planned for another session (before a reboot)
+  uint32_t paths_duplicate = 0;           // the current path again (a re-send): acknowledged, not restarted
   uint32_t paths_completed = 0;           // reached the last waypoint
   uint32_t commands_accepted = 0;         // control commands acted upon
   uint32_t commands_rejected = 0;         // for another session, or unknown

@@ -34,22 +34,28 @@ void ServerLink::poll(TimeUs now) {
   while (endpoint_->poll_event(ev))
     if (ev.result != proto::isotp::NResult::kOk) ++counters_.isotp_failures;
 
-  // Paths wait until the agent's previous transfer is done; only the newest waiting one is kept.
-  for (auto it = pending_paths_.begin(); it != pending_paths_.end();) {
-    if (endpoint_->tx_busy(it->first)) {
-      ++it;
-      continue;
-    }
-    std::vector<uint8_t> bytes(proto::kMaxPathBytes);
-    auto n = proto::encode_path(it->second, bytes.data(), bytes.size());
-    if (n.ok() && endpoint_->send(it->first, bytes.data(), *n, now) == Status::kOk) ++counters_.paths_sent;
-    else ++counters_.isotp_failures;
-    it = pending_paths_.erase(it);
-  }
+  send_due_paths(now);
   endpoint_->step(now, port_);
 
   registry_.update(now_s);
   for (auto& k : assembler_.take_ready(now_s)) keyframes_.push_back(std::move(k));
+}
+
+// Paths wait until the agent's previous transfer is done; only the newest one per agent is kept, and
+// it goes again while unacknowledged (PathDelivery: bounded re-sends, same sequence number).
+void ServerLink::send_due_paths(TimeUs now) {
+  const double now_s = static_cast<double>(now) * 1e-6;
+  for (auto& [agent, delivery] : delivery_) {
+    if (endpoint_->tx_busy(agent)) continue;
+    if (!delivery.due(now_s)) continue;
+    proto::Path& path = current_paths_[agent];
+    path.sequence = ++path_sequence_[agent];  // every copy its own number (PathDelivery)
+    std::vector<uint8_t> bytes(proto::kMaxPathBytes);
+    auto n = proto::encode_path(path, bytes.data(), bytes.size());
+    if (n.ok() && endpoint_->send(agent, bytes.data(), *n, now) == Status::kOk) ++counters_.paths_sent;
+    else ++counters_.isotp_failures;
+    delivery.on_sent(path.sequence, now_s);  // a failed start counts as a try too: no tight retry loop
+  }
 }
 
 void ServerLink::handle_frame(const can::Frame& f, TimeUs now) {
@@ -93,8 +99,19 @@ void ServerLink::handle_frame(const can::Frame& f, TimeUs now) {
     }
     case proto::MsgType::kAck: {
       proto::Ack ack;
-      if (proto::decode(f, ack) != Status::kOk) ++counters_.decode_errors;
-      else ++counters_.acks_received;
+      if (proto::decode(f, ack) != Status::kOk) {
+        ++counters_.decode_errors;
+        break;
+      }
+      ++counters_.acks_received;
+      if (!proto::is_agent(id.src)) ++counters_.unknown_sender;
+      else if (ack.acked_type == proto::MsgType::kIsoTpPhysical) {
+        // A path's answer: detail carries the full 32-bit sequence (seq only its low 16 bits).
+        auto it = delivery_.find(id.src);
+        if (it != delivery_.end()) it->second.on_ack(ack.detail, ack.code);
+      } else if (ack.acked_type == proto::MsgType::kControlCommand) {
+        ++counters_.command_acks;
+      }
       break;
     }
     default:
@@ -118,9 +135,29 @@ void ServerLink::handle_payload(AgentId agent, const uint8_t* data, size_t len, 
 
 void ServerLink::send_path(AgentId agent, proto::Path path) {
   path.agent = agent;
-  path.sequence = ++path_sequence_[agent];
-  if (pending_paths_.count(agent)) ++counters_.paths_replaced;
-  pending_paths_[agent] = path;
+  auto [it, fresh] = delivery_.try_emplace(agent, config_.path_delivery);
+  if (!fresh && it->second.waiting_to_go()) ++counters_.paths_replaced;  // the previous one never went out
+  it->second.on_new();
+  current_paths_[agent] = path;
+}
+
+PathDeliveryCounters ServerLink::path_delivery() const {
+  PathDeliveryCounters sum;
+  for (const auto& [agent, d] : delivery_) {
+    const auto& c = d.counters();
+    sum.acked += c.acked;
+    sum.refused += c.refused;
+    sum.resends += c.resends;
+    sum.unacknowledged += c.unacknowledged;
+    sum.stale_acks += c.stale_acks;
+    sum.duplicate_acks += c.duplicate_acks;
+  }
+  return sum;
+}
+
+const PathDelivery* ServerLink::path_delivery_of(AgentId agent) const {
+  auto it = delivery_.find(agent);
+  return it == delivery_.end() ? nullptr : &it->second;
 }
 
 void ServerLink::send_command(AgentId agent, proto::Command command, TimeUs now) {

@@ -11,14 +11,25 @@
 
 #include "server/link/agent_registry.hpp"
 #include "server/link/keyframe_assembler.hpp"
+#include "server/link/path_delivery.hpp"
 #include "shared/can/can_port.hpp"
 #include "shared/protocol/isotp.hpp"
 #include "shared/protocol/path_codec.hpp"
 
 namespace muitare::server {
 
+// The server's ISO-TP settings: the ISO defaults except N_Bs, the wait for an agent's flow control. A
+// lost flow-control frame would stall that agent's path transfers for the ISO default of 1 s; agents
+// answer within a link poll (2 ms), so 250 ms is still a wide margin on a bridged bus.
+inline protocol::isotp::Config server_isotp_config() {
+  protocol::isotp::Config c;
+  c.n_bs_us = 250'000;
+  return c;
+}
+
 struct LinkConfig {
-  protocol::isotp::Config isotp;     // TX_DL 64 for CAN FD (default), 8 for classic CAN
+  protocol::isotp::Config isotp = server_isotp_config();  // TX_DL 64 for CAN FD (default), 8 for classic CAN
+  PathDeliveryConfig path_delivery;  // re-send of unacknowledged paths
   double agent_timeout_s = 3.0;      // no heartbeat for this long: the agent is lost
   double keyframe_timeout_s = 2.0;   // deliver a keyframe with missing chunks after this wait
 };
@@ -28,11 +39,12 @@ struct LinkCounters {
   uint64_t frames_foreign = 0;      // not for us / not ours (other nodes' traffic, unknown types)
   uint64_t decode_errors = 0;       // single-frame messages or payloads that failed to decode
   uint64_t unknown_sender = 0;      // frames from node ids that are not agents
-  uint64_t paths_sent = 0;
+  uint64_t paths_sent = 0;           // path messages started, re-sends included (path_delivery().resends)
   uint64_t paths_replaced = 0;      // a newer path for the agent came before the older one went out
   uint64_t isotp_failures = 0;
   uint64_t commands_sent = 0;
   uint64_t acks_received = 0;
+  uint64_t command_acks = 0;        // acks of control commands (any verdict)
   uint64_t acks_sent = 0;           // one per heartbeat: feeds the agent's watchdog
 };
 
@@ -43,7 +55,8 @@ class ServerLink {
   // Reads every frame waiting on the port, runs ISO-TP, delivers keyframes, sends due frames.
   void poll(TimeUs now);
 
-  // Queues a path for the agent (replacing one not yet started); the sequence number is assigned here.
+  // Queues a path for the agent (replacing the current one); sequence numbers are assigned here, one
+  // per copy sent (the first and each re-send of an unacknowledged path).
   void send_path(AgentId agent, protocol::Path path);
   void send_command(AgentId agent, protocol::Command command, TimeUs now);
 
@@ -53,6 +66,10 @@ class ServerLink {
   const LinkCounters& counters() const { return counters_; }
   const AssemblerCounters& assembler_counters() const { return assembler_.counters(); }
   const protocol::isotp::Counters& isotp_counters() const { return endpoint_->counters(); }
+  // Path acknowledgements and re-sends, summed over agents.
+  PathDeliveryCounters path_delivery() const;
+  // The agent's current path delivery (latest copy's sequence, acknowledged or not); nullptr if none.
+  const PathDelivery* path_delivery_of(AgentId agent) const;
 
  private:
   void handle_frame(const can::Frame& f, TimeUs now);
@@ -64,7 +81,10 @@ class ServerLink {
   AgentRegistry registry_;
   KeyframeAssembler assembler_;
   std::vector<Keyframe> keyframes_;
-  std::map<AgentId, protocol::Path> pending_paths_;
+  void send_due_paths(TimeUs now);
+
+  std::map<AgentId, protocol::Path> current_paths_;  // the newest path per agent, until superseded
+  std::map<AgentId, PathDelivery> delivery_;
   std::map<AgentId, uint32_t> path_sequence_;
   uint16_t command_seq_ = 0;
   LinkCounters counters_;

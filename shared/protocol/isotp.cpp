@@ -303,6 +303,7 @@ void Receiver::take_first(const uint8_t* data, size_t can_dl, size_t ff_dl, size
   std::memcpy(buf_, data + off, received_);
   rx_dl_ = can_dl;
   next_sn_ = 1;
+  last_cf_bytes_ = 0;
   in_block_ = 0;
   state_ = RxState::kSendFlowControl;
   due_since_ = now;
@@ -366,6 +367,14 @@ bool Receiver::on_frame(const uint8_t* data, size_t can_dl, TimeUs now) {
 
     case PciType::kConsecutive: {
       if (state_ != RxState::kWaitConsecutive) return false;  // unexpected CF: ignored (9.8.2)
+      // The previous CF again, byte for byte: a duplicate from the bus, not a lost frame. A sender
+      // that restarts a transfer begins with a new FF, so an identical repeat is never new data.
+      // (ISO 15765-2 would abort with N_WRONG_SN; a receiver that drops it loses nothing.)
+      if (last_cf_bytes_ != 0 && (data[0] & 0x0F) == ((next_sn_ + 15) & 0x0F) && can_dl == last_cf_dl_ &&
+          std::memcmp(data + 1, buf_ + received_ - last_cf_bytes_, last_cf_bytes_) == 0) {
+        ++duplicates_;
+        return true;
+      }
       if ((data[0] & 0x0F) != next_sn_) {
         fail(NResult::kWrongSn);
         return true;
@@ -387,6 +396,8 @@ bool Receiver::on_frame(const uint8_t* data, size_t can_dl, TimeUs now) {
       }
       std::memcpy(buf_ + received_, data + 1, n);
       received_ += n;
+      last_cf_bytes_ = n;
+      last_cf_dl_ = can_dl;
       next_sn_ = static_cast<uint8_t>((next_sn_ + 1) & 0x0F);
       if (received_ == len_) {
         state_ = RxState::kComplete;
@@ -551,9 +562,11 @@ bool EndpointBase::on_frame(const can::Frame& f, TimeUs now) {
     ++counters_.frames_ignored;
     return true;
   }
+  const uint32_t dups = s->rx->duplicates();
   const bool taken = pci == PciType::kFlowControl ? s->tx->on_flow_control(f.data, f.len)
                                                    : s->rx->on_frame(f.data, f.len, now);
   if (!taken) ++counters_.frames_ignored;
+  counters_.duplicate_frames += s->rx->duplicates() - dups;
   return true;
 }
 

@@ -150,6 +150,9 @@ class Receiver {
   TimeUs next_wakeup() const;
 
   RxState state() const { return state_; }
+  // Consecutive frames dropped as exact repeats of the one before (same SN, same bytes): the bus
+  // delivered a frame twice (CAN's double reception after a late error frame), nothing was lost.
+  uint32_t duplicates() const { return duplicates_; }
   // The completed message, held until release(); nullptr when there is none.
   const uint8_t* message(size_t* len) const;
   void release();
@@ -178,6 +181,9 @@ class Receiver {
   size_t received_ = 0;
   size_t rx_dl_ = 8;      // RX_DL: CAN_DL of the first frame
   uint8_t next_sn_ = 1;
+  size_t last_cf_bytes_ = 0;  // payload bytes the last CF added (0: none since the FF)
+  size_t last_cf_dl_ = 0;
+  uint32_t duplicates_ = 0;
   uint8_t in_block_ = 0;
   TimeUs due_since_ = 0;  // when the owed FC became due (N_Ar)
   TimeUs cf_deadline_ = 0;
@@ -219,6 +225,7 @@ struct Counters {
   uint64_t messages_sent = 0;
   uint64_t messages_received = 0;
   uint64_t no_peer_slot = 0;     // frames or sends for a peer beyond kMaxPeers
+  uint64_t duplicate_frames = 0; // consecutive frames received twice in a row, dropped (Receiver::duplicates)
   uint64_t events_lost = 0;      // events dropped because the event queue was full
   uint64_t results[kNResultCount] = {};  // ended transfers by N_Result (both directions)
 };

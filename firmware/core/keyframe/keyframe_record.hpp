@@ -28,10 +28,11 @@ struct KeyframeRecord {
   Pose3f T_A_S;             // sensor in the agent's odometry frame A_i
   uint16_t count = 0;       // points
   uint16_t next_chunk = 0;  // chunks already handed to ISO-TP
+  uint16_t points_per_chunk = config::kPointsPerChunk;  // 1..kPointsPerChunk (LinkConfig)
   QuantizedPoint points[config::kMaxKeyframePoints];
 
   uint16_t chunk_count() const {
-    return static_cast<uint16_t>(count == 0 ? 1 : (count + config::kPointsPerChunk - 1) / config::kPointsPerChunk);
+    return static_cast<uint16_t>(count == 0 ? 1 : (count + points_per_chunk - 1) / points_per_chunk);
   }
 };
 

@@ -1,5 +1,6 @@
 // Chooses which scans become keyframes: the first one, then whenever the base has moved
-// min_distance_m or turned min_rotation_rad since the last keyframe (poses of B in A_i).
+// min_distance_m or turned min_rotation_rad since the last keyframe (poses of B in A_i), and the next
+// scan whatever the motion after force_next() (the agent's "send one now": start, unplanned standstill).
 #pragma once
 
 #include "firmware/core/agent_config.hpp"
@@ -15,10 +16,11 @@ class KeyframeSelector {
     // Rotation angle between unit quaternions: |q1 . q2| = cos(angle / 2); no acos needed.
     cos_half_ = fmath::cos(0.5f * cfg.min_rotation_rad);
     have_last_ = false;
+    forced_ = false;
   }
   // True when a scan ending at pose T_A_B should become a keyframe; marks it as the new reference.
   bool select(const Pose3f& T_A_B) {
-    if (have_last_) {
+    if (have_last_ && !forced_) {
       const float dx = T_A_B.t.x - last_.t.x, dy = T_A_B.t.y - last_.t.y, dz = T_A_B.t.z - last_.t.z;
       const Quatf& a = last_.q;
       const Quatf& b = T_A_B.q;
@@ -28,13 +30,18 @@ class KeyframeSelector {
     }
     last_ = T_A_B;
     have_last_ = true;
+    forced_ = false;
     return true;
   }
+  // The next select() returns true even without motion.
+  void force_next() { forced_ = true; }
+  bool forced() const { return forced_; }
 
  private:
   float min_d2_ = 1.0f;
   float cos_half_ = 1.0f;
   bool have_last_ = false;
+  bool forced_ = false;
   Pose3f last_{};
 };
 

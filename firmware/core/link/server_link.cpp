@@ -23,6 +23,7 @@ Status ServerLink::configure(const AgentConfig& cfg) {
   isotp_cfg_ = protocol::isotp::Config{};
   isotp_cfg_.tx_dl = cfg.link.can_fd ? 64 : 8;
   isotp_cfg_.brs = cfg.link.can_fd;
+  isotp_cfg_.n_bs_us = cfg.link.isotp_n_bs_us;
   // The endpoint binds its node id at construction; rebuilding it in place resets every transfer
   // (no heap: the storage is this member).
   isotp_.~Endpoint();
@@ -105,15 +106,17 @@ void ServerLink::transmit(can::Port& port, TimeUs now, LinkCounters& c) {
 }
 
 size_t ServerLink::chunk_bytes(const KeyframeRecord& kf, uint16_t index) {
-  const size_t first = static_cast<size_t>(index) * config::kPointsPerChunk;
-  const size_t n = first >= kf.count ? 0 : (kf.count - first < config::kPointsPerChunk ? kf.count - first : config::kPointsPerChunk);
+  const size_t per = kf.points_per_chunk;
+  const size_t first = static_cast<size_t>(index) * per;
+  const size_t n = first >= kf.count ? 0 : (kf.count - first < per ? kf.count - first : per);
   return protocol::keyframe_chunk_bytes(n);
 }
 
 Result<size_t> ServerLink::send_keyframe_chunk(const KeyframeRecord& kf, uint16_t index, TimeUs now) {
-  const size_t first = static_cast<size_t>(index) * config::kPointsPerChunk;
+  const size_t per = kf.points_per_chunk <= config::kPointsPerChunk ? kf.points_per_chunk : config::kPointsPerChunk;
+  const size_t first = static_cast<size_t>(index) * per;
   size_t n = 0;
-  for (size_t i = first; i < kf.count && n < config::kPointsPerChunk; ++i, ++n) {
+  for (size_t i = first; i < kf.count && n < per; ++i, ++n) {
     const QuantizedPoint& q = kf.points[i];
     chunk_points_[n] = Vec3f{dequantize_axis(q.x), dequantize_axis(q.y), dequantize_axis(q.z)};
   }

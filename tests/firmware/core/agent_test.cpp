@@ -141,7 +141,7 @@ TEST(Agent, KeyframesReachTheServerIntactWithTheirPose) {
   EXPECT_EQ(k.keyframe.sent, 1u);
   const size_t voxels = rig->agent.downsampler().voxel_count();
   ASSERT_GT(voxels, 100u);
-  const size_t chunks = (voxels + config::kPointsPerChunk - 1) / config::kPointsPerChunk;
+  const size_t chunks = (voxels + c.link.points_per_chunk - 1) / c.link.points_per_chunk;  // kPointsPerChunk by default
   ASSERT_EQ(rig->server.chunks.size(), chunks);
   size_t total = 0;
   for (size_t i = 0; i < chunks; ++i) {

@@ -1,2 +1,2 @@
-muitare_test(test_server_link SOURCES keyframe_assembler_test.cpp agent_registry_test.cpp firmware_link_test.cpp
+muitare_test(test_server_link SOURCES keyframe_assembler_test.cpp agent_registry_test.cpp firmware_link_test.cpp path_delivery_test.cpp
   LIBS muitare_link muitare_firmware muitare_bus)

@@ -141,3 +141,97 @@ TEST(FirmwareServerLink, HeartbeatAcksKeepAnIdleAgentsWatchdogFed) {
 
 }  // namespace
 }  // namespace muitare::server
+
+namespace muitare::server {
+namespace {
+
+// The real agent and the server link on a bus that loses 15 % of its frames: a 24-waypoint path (6 CAN
+// FD frames and a flow control: 0.85^7 = 32 % arrive whole at a try) reaches the agent through the
+// server's bounded re-sends (4 tries: 79 %), acknowledged by the agent; without re-sends 1 in 3 would.
+TEST(FirmwareServerLink, PathsOnALossyBusAreResentUntilAcknowledged) {
+  bus::MemBusConfig bc;
+  bc.faults.loss_probability = 0.15;
+  bc.faults.seed = 7;
+  bus::MemBus lossy(bc);
+  auto server_port = lossy.attach();
+  auto agent_port = lossy.attach();
+  RecordingDrive drive;
+  firmware::Agent agent{*agent_port, drive};
+  ServerLink link{*server_port, LinkConfig{}};
+  firmware::AgentConfig cfg;
+  cfg.node_id = 2;
+  cfg.auto_start = true;
+  ASSERT_EQ(agent.init(cfg, 0), Status::kOk);
+  Pose3f pose;
+  TimeUs now = 0;
+  auto run_for = [&](TimeUs us) {
+    for (const TimeUs end = now + us; now < end; now += kTickUs) {
+      agent.on_odometry(pose, now);
+      lossy.advance_to(now);
+      agent.step(now);
+      link.poll(now);
+    }
+  };
+  constexpr int kPaths = 20;
+  int taken = 0;
+  for (int k = 0; k < kPaths; ++k) {
+    protocol::Path path;
+    path.session = cfg.session;
+    path.waypoint_count = 24;
+    for (int i = 0; i < 24; ++i) path.waypoints[i] = {1.0f + static_cast<float>(i), 0.1f * static_cast<float>(k), 0.0f, 0};
+    const uint32_t accepted_before = agent.counters().follower.paths_accepted;
+    link.send_path(2, path);
+    run_for(1000000);  // the replan period: the next plan supersedes this one
+    if (agent.counters().follower.paths_accepted > accepted_before) ++taken;
+  }
+  const PathDeliveryCounters d = link.path_delivery();
+  EXPECT_GT(lossy.faults().lost, 50u);
+  EXPECT_GT(d.resends, 5u) << "the loss must have cost some first tries";
+  EXPECT_GE(taken, 14) << "re-sends bring most paths through";
+  EXPECT_GE(d.acked + 4, static_cast<uint64_t>(taken)) << "and the agent's acks come back (some lost too)";
+  EXPECT_LE(d.resends, 3u * kPaths) << "bounded";
+  EXPECT_EQ(agent.counters().follower.paths_rejected_malformed, 0u);
+}
+
+// A path delivered twice whole (a bus duplicate of a single-frame "stop here") is acknowledged again
+// and not restarted.
+TEST(FirmwareServerLink, ADuplicatedPathIsAcknowledgedNotRestarted) {
+  bus::MemBusConfig bc;
+  bc.faults.duplicate_probability = 1.0;  // every frame twice
+  bus::MemBus dup(bc);
+  auto server_port = dup.attach();
+  auto agent_port = dup.attach();
+  RecordingDrive drive;
+  firmware::Agent agent{*agent_port, drive};
+  ServerLink link{*server_port, LinkConfig{}};
+  firmware::AgentConfig cfg;
+  cfg.node_id = 1;
+  cfg.auto_start = true;
+  ASSERT_EQ(agent.init(cfg, 0), Status::kOk);
+  Pose3f pose;
+  TimeUs now = 0;
+  for (int round = 0; round < 2; ++round) {
+    protocol::Path path;
+    path.session = cfg.session;
+    path.waypoint_count = round == 0 ? 0 : 10;  // a single frame, then 3 frames with consecutive frames
+    path.flags = round == 0 ? protocol::kPathFinal : 0;
+    for (int i = 0; i < path.waypoint_count; ++i) path.waypoints[i] = {1.0f + static_cast<float>(i), 0.0f, 0.0f, 0};
+    link.send_path(1, path);
+    for (const TimeUs end = now + 500000; now < end; now += kTickUs) {
+      agent.on_odometry(pose, now);
+      dup.advance_to(now);
+      agent.step(now);
+      link.poll(now);
+    }
+  }
+  const auto& f = agent.counters().follower;
+  EXPECT_EQ(f.paths_accepted, 2u);
+  EXPECT_EQ(f.paths_duplicate, 1u) << "the single-frame path came twice";
+  EXPECT_EQ(f.paths_rejected_malformed, 0u) << "duplicated consecutive frames are not a broken transfer";
+  EXPECT_EQ(link.path_delivery().acked, 2u);
+  EXPECT_GE(link.path_delivery().duplicate_acks, 1u);
+  EXPECT_EQ(link.path_delivery().resends, 0u);
+}
+
+}  // namespace
+}  // namespace muitare::server

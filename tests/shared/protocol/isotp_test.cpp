@@ -471,6 +471,38 @@ TEST(IsoTpReceiver, WrongSequenceNumberAborts) {
   EXPECT_FALSE(ep.next_message(m));
 }
 
+// The bus delivers a consecutive frame twice (CAN's double reception): the repeat is dropped and
+// counted, the message completes. A repeated SN with other bytes is still a wrong SN.
+TEST(IsoTpReceiver, AnExactRepeatOfTheLastConsecutiveFrameIsDropped) {
+  Endpoint<1, 256> ep(kUs, classic());
+  FakePort port;
+  ep.on_frame(peer_frame({0x10, 20, 1, 2, 3, 4, 5, 6}), 0);
+  ep.step(0, port);
+  port.take();
+  ep.on_frame(peer_frame({0x21, 7, 8, 9, 10, 11, 12, 13}), 1);
+  ep.on_frame(peer_frame({0x21, 7, 8, 9, 10, 11, 12, 13}), 1);  // the duplicate
+  ep.on_frame(peer_frame({0x22, 14, 15, 16, 17, 18, 19, 20}), 2);
+  ep.step(2, port);
+  EXPECT_EQ(ep.counters().duplicate_frames, 1u);
+  RxMessage m;
+  ASSERT_TRUE(ep.next_message(m));
+  ASSERT_EQ(m.size, 20u);
+  for (size_t i = 0; i < 20; ++i) EXPECT_EQ(m.data[i], i + 1);
+  ep.release(m.peer);
+
+  ep.on_frame(peer_frame({0x10, 20, 1, 2, 3, 4, 5, 6}), 10);
+  ep.step(10, port);
+  port.take();
+  ep.on_frame(peer_frame({0x21, 7, 8, 9, 10, 11, 12, 13}), 11);
+  ep.on_frame(peer_frame({0x21, 7, 8, 9, 10, 11, 12, 99}), 11);  // same SN, other data: not a repeat
+  ep.step(11, port);
+  auto ev = events(ep);
+  ASSERT_FALSE(ev.empty());
+  EXPECT_EQ(ev.back().result, NResult::kWrongSn);
+  EXPECT_EQ(ep.counters().duplicate_frames, 1u);
+  EXPECT_FALSE(ep.next_message(m));
+}
+
 TEST(IsoTpReceiver, NcrTimeout) {
   Config c = classic();
   c.n_cr_us = 30 * kMs;
