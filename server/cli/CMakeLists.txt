@@ -3,6 +3,7 @@
 add_library(muitare_server_cli STATIC
   agent_watch.cpp
   ground_truth.cpp
+  loop_timing.cpp
   metered_port.cpp
   process_report.cpp
   server_options.cpp)

@@ -22,6 +22,7 @@
 #include "server/app/server.hpp"
 #include "server/cli/agent_watch.hpp"
 #include "server/cli/ground_truth.hpp"
+#include "server/cli/loop_timing.hpp"
 #include "server/cli/metered_port.hpp"
 #include "server/cli/process_report.hpp"
 #include "server/cli/server_options.hpp"
@@ -37,6 +38,12 @@ using namespace muitare::server::cli;
 
 volatile std::sig_atomic_t g_stop = 0;
 void on_signal(int) { g_stop = 1; }
+
+double thread_cpu_ms() {
+  timespec ts{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return static_cast<double>(ts.tv_sec) * 1e3 + static_cast<double>(ts.tv_nsec) * 1e-6;
+}
 
 double unix_now_s() {
   timespec ts{};
@@ -143,6 +150,7 @@ int main(int argc, char** argv) {
   sc.explore.seed = opt.seed;
   Server server(sc, metered);
   AgentWatch watch;
+  LoopTiming loop_timing;
 
   const bool progress = opt.progress == ServerProcessOptions::Progress::kAuto && isatty(STDERR_FILENO);
   const TimeUs start_us = bus::monotonic_now_us();
@@ -167,7 +175,16 @@ int main(int argc, char** argv) {
       end_reason = "duration";
       break;
     }
+    const double cpu0_ms = thread_cpu_ms();
     server.step(static_cast<TimeUs>(t * 1e6));
+    const double step_wall_ms = static_cast<double>(bus::monotonic_now_us() - start_us) * 1e-3 - t * 1e3;
+    const double step_cpu_ms = thread_cpu_ms() - cpu0_ms;
+    loop_timing.record(t, step_wall_ms, step_cpu_ms);
+    // A step this long means frames waited that long: say so, with whether the CPU was ours.
+    if (step_wall_ms > 500)
+      log_line("slow step at " + std::to_string(static_cast<int>(t)) + " s: " + std::to_string(static_cast<int>(step_wall_ms)) +
+                   " ms wall, " + std::to_string(static_cast<int>(step_cpu_ms)) + " ms CPU",
+               progress);
     if (t >= next_watch_s) {
       next_watch_s = t + 0.1;
       for (const auto& line : watch.update(server.link().registry(), t, unix_start_s + t)) log_line(line, progress);
@@ -213,6 +230,14 @@ int main(int argc, char** argv) {
   }
   if (progress) std::fprintf(stderr, "\n");
   info.duration_s = t;
+  const LoopTimingSummary lt = loop_timing.summary(t);
+  info.server_loop = to_json(lt);
+  std::fprintf(stderr,
+               "muitare-server: loop: %llu steps, step p50 %.2f ms p99 %.1f ms max %.0f ms (CPU max %.0f ms, at %.0f s), "
+               "%llu over 100 ms, busy %.0f %%, preempted %.1f s, longest gap %.0f ms\n",
+               static_cast<unsigned long long>(lt.steps), lt.step_wall_ms_p50, lt.step_wall_ms_p99, lt.step_wall_ms_max,
+               lt.step_cpu_ms_max, lt.slowest_step_at_s, static_cast<unsigned long long>(lt.steps_over_100ms),
+               100 * lt.busy_share, lt.preempted_s, lt.gap_ms_max);
   info.end_reason = end_reason;
   info.bus_events = {{"disconnects", bus_port.losses()},
                      {"reconnects", bus_port.rejoins()},

@@ -108,7 +108,8 @@ RunReport build_process_report(const Server& server, const AgentWatch& watch, co
                {"frames_not_catalog", traffic.frames_not_catalog},
                {"agent_events", {{"joined", w.joined}, {"restarted", w.rebooted}, {"lost", w.lost}, {"returned", w.returned}}},
                {"bus_events", info.bus_events.is_null() ? nlohmann::json::object() : info.bus_events},
-               {"merge_ms", to_json(summarize(server.stats().merge_ms))}};
+               {"merge_ms", to_json(summarize(server.stats().merge_ms))},
+               {"server_loop", info.server_loop.is_null() ? nlohmann::json::object() : info.server_loop}};
   return rep;
 }
 

@@ -35,6 +35,7 @@ struct ProcessRunInfo {
   std::string end_reason;   // "interrupted", "duration", ...
   std::vector<ProcessSample> samples;
   nlohmann::json bus_events;  // reconnects and the like, as the process counted them
+  nlohmann::json server_loop;  // LoopTimingSummary: how the loop kept up with real time
 };
 
 // `truth` may be null (no --ground-truth, or unreadable: `truth_problem` says why, kept in the report).
