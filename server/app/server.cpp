@@ -1,5 +1,6 @@
 #include "server/app/server.hpp"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <unordered_map>
@@ -41,10 +42,10 @@ void Server::step(TimeUs now) {
   for (const auto& ev : link_->take_agent_events()) {
     if (ev.kind == AgentEventKind::kJoined || ev.kind == AgentEventKind::kRebooted) {
       session_of_[ev.agent] = ev.session;
-      if (config_.start_agents) link_->send_command(ev.agent, protocol::Command::kStart, now);
       replan_now_ = true;
     }
   }
+  if (config_.start_agents) start_idle_agents(now);
   for (const auto& kf : link_->take_keyframes()) ingest(kf);
 
   if (replan_now_ || now_s - last_plan_s_ >= config_.replan_period_s) {
@@ -67,6 +68,23 @@ void Server::step(TimeUs now) {
     const auto submaps = current_submaps();
     sync_planners(submaps);
     plan_and_send(now_s, submaps);
+  }
+}
+
+// Idempotent and repeated until the agent's state shows it: kStart goes to every agent whose latest
+// heartbeat says idle, again every start_retry_s while it still does (at most one per heartbeat, so
+// 2 frames/s per idle agent at worst), at once for a new session.
+void Server::start_idle_agents(TimeUs now) {
+  const double now_s = static_cast<double>(now) * 1e-6;
+  for (const auto& [agent, rec] : link_->registry().agents()) {
+    if (!rec.online || rec.state != protocol::AgentState::kIdle) continue;
+    auto [it, first] = start_sent_.try_emplace(agent);
+    const bool new_session = first || it->second.session != rec.session;
+    if (!new_session && now_s - it->second.time_s < config_.start_retry_s) continue;
+    link_->send_command(agent, protocol::Command::kStart, now);
+    ++stats_.starts_sent;
+    if (!new_session) ++stats_.starts_resent;
+    it->second = {rec.session, now_s};
   }
 }
 
@@ -179,7 +197,7 @@ void Server::send_waypoints_A(AgentId agent, const std::vector<Eigen::Vector3d>&
   path.flags = flags;
   auto s = session_of_.find(agent);
   path.session = s == session_of_.end() ? 0 : s->second;
-  const size_t n = std::min(waypoints_A.size(), protocol::kMaxWaypoints);
+  const size_t n = std::min({waypoints_A.size(), protocol::kMaxWaypoints, config_.max_path_waypoints});
   for (size_t i = 0; i < n; ++i) {
     path.waypoints[i].x = static_cast<float>(waypoints_A[i].x());
     path.waypoints[i].y = static_cast<float>(waypoints_A[i].y());

@@ -28,7 +28,13 @@ struct ServerConfig {
   merge::MergeConfig merge;
   explore::ExploreConfig explore;
   double replan_period_s = 1.0;       // plan and send paths this often (and on merges)
-  bool start_agents = true;           // send kStart to every agent that joins
+  bool start_agents = true;           // send kStart to every agent whose heartbeat says idle,
+  double start_retry_s = 1.0;         // again this often while its heartbeats still say idle (lost kStart)
+  // Waypoints sent per path (<= protocol::kMaxWaypoints). The plan is refreshed every replan period and
+  // a robot drives at most 1.5 m/s, so the first ~24 m of a ~1 m-spaced path are all it can use
+  // before the next one; a shorter message (6 CAN FD frames instead of up to 29) is also far likelier
+  // to arrive whole on a lossy bus (0.9^7 = 48 % per try at 10 % frame loss, 4.7 % for 29 frames).
+  size_t max_path_waypoints = 24;
 };
 
 // A merge as the server saw it, with its estimate (errors against ground truth are the caller's).
@@ -47,6 +53,8 @@ struct ServerStats {
   uint64_t keyframes_rejected = 0;
   uint64_t paths_sent = 0;
   uint64_t planner_rebuilds = 0;
+  uint64_t starts_sent = 0;     // kStart commands, the first per session included
+  uint64_t starts_resent = 0;   // of those, repeats for an agent still idle (its kStart was lost)
 };
 
 class Server {
@@ -93,6 +101,7 @@ class Server {
   void sync_planners(const std::vector<SubmapView>& submaps);
   void plan_and_send(double now_s, const std::vector<SubmapView>& submaps);
   std::optional<Eigen::Isometry3d> agent_pose_A(AgentId agent) const;
+  void start_idle_agents(TimeUs now);
   void send_waypoints_A(AgentId agent, const std::vector<Eigen::Vector3d>& waypoints_A, uint8_t flags);
 
   ServerConfig config_;
@@ -102,6 +111,11 @@ class Server {
   std::map<SegmentId, Eigen::Isometry3d> oracle_;
   std::map<uint32_t, PlannerSlot> planners_;  // by sub-map id
   std::map<AgentId, uint16_t> session_of_;
+  struct StartSent {
+    uint16_t session = 0;
+    double time_s = 0;
+  };
+  std::map<AgentId, StartSent> start_sent_;  // the last kStart per agent
   std::vector<MergeRecordEstimate> merges_;
   std::optional<double> complete_time_s_;
   bool all_done_ = false;

@@ -130,6 +130,43 @@ TEST(Agent, RefusesBadConfigurations) {
   EXPECT_EQ(drive.count, 0u);
 }
 
+// Standing still without a plan (its first keyframe may have been lost), the agent sends a keyframe
+// every unplanned_keyframe_us; once a path was accepted, only motion makes keyframes again. A repeat
+// of the path it follows (a duplicate) is acknowledged and not counted as a new one.
+TEST(Agent, UnplannedAgentSendsKeyframesStandingStillUntilItsFirstPath) {
+  AgentConfig c = base_config();
+  c.link.bandwidth_bytes_per_s = 200000;
+  c.keyframe.unplanned_keyframe_us = 2'000'000;
+  auto rig = std::make_unique<Rig>(c);
+  rig->run(5'000'000, true, /*move=*/false);  // scans every 100 ms from 0 to 5 s, no motion
+  const KeyframeCounters& k = rig->agent.counters().keyframe;
+  EXPECT_EQ(k.made, 3u) << "at 0 s (the first scan), 2 s and 4 s";
+  EXPECT_EQ(k.made_without_motion, 2u);
+  ASSERT_EQ(rig->server.send_path(make_path(1, {{0, 0}, {0.1f, 0}}), rig->now), Status::kOk);
+  rig->run(5'300'000, true, false);
+  ASSERT_EQ(rig->agent.counters().follower.paths_accepted, 1u);
+  ASSERT_EQ(rig->server.send_path(make_path(1, {{0, 0}, {0.1f, 0}}), rig->now), Status::kOk);  // the same again
+  rig->run(9'000'000, true, false);
+  EXPECT_EQ(rig->agent.counters().follower.paths_duplicate, 1u);
+  EXPECT_EQ(rig->agent.counters().follower.paths_accepted, 1u);
+  EXPECT_EQ(rig->agent.counters().follower.paths_rejected_stale, 0u);
+  EXPECT_EQ(k.made, 3u) << "planned now: no more keyframes without motion";
+  int ok_acks = 0;
+  for (const auto& ack : rig->server.acks)
+    if (ack.acked_type == protocol::MsgType::kIsoTpPhysical && ack.detail == 1 && ack.code == Status::kOk) ++ok_acks;
+  EXPECT_EQ(ok_acks, 2) << "both copies acknowledged";
+}
+
+// unplanned_keyframe_us = 0: the old behaviour, one keyframe at boot and then only on motion.
+TEST(Agent, UnplannedKeyframesCanBeSwitchedOff) {
+  AgentConfig c = base_config();
+  c.link.bandwidth_bytes_per_s = 200000;
+  c.keyframe.unplanned_keyframe_us = 0;
+  auto rig = std::make_unique<Rig>(c);
+  rig->run(5'000'000, true, false);
+  EXPECT_EQ(rig->agent.counters().keyframe.made, 1u);
+}
+
 TEST(Agent, KeyframesReachTheServerIntactWithTheirPose) {
   AgentConfig c = base_config();
   c.link.bandwidth_bytes_per_s = 200000;  // plenty

@@ -4,6 +4,7 @@
 
 #include <filesystem>
 #include <fstream>
+#include <optional>
 #include <nlohmann/json.hpp>
 #include <string>
 
@@ -100,6 +101,91 @@ TEST(RunFaults, ARebootedAgentRejoinsAndIsMergedAgain) {
   EXPECT_FALSE(rb["merged_again_wrong"].get<bool>());
   EXPECT_EQ(out.report.extra["fault_response"]["sessions_after_reboot_merged"], 1);
   EXPECT_EQ(out.report.firmware[0]["session"], 2);
+}
+
+// One run of the fault matrix below: rooms, 2 agents, seed 1 (as `muitare-sim run rooms --agents 2
+// --seed 1 --time-cap 150 --stuck-after 40 [--merge oracle] --loss 0.1 ...`), what the issue's fault
+// target asks of it.
+struct FaultOutcome {
+  std::optional<double> t95_s;  // simulated time at which 95 % of the explorable volume was explored
+  double explored_pct = 0;
+  int wrong_merges = 0;
+  uint64_t corrupt_paths_acted_on = 0;
+  uint64_t injected = 0;  // frames lost + duplicated + reordered, bus-off periods
+};
+
+FaultOutcome fault_run(const std::string& name, bool oracle, const bus::FaultConfig& faults,
+                       std::vector<BusOffFault> bus_offs = {}) {
+  RunOptions o = small_run(name, 2, 150);
+  o.scenario.seed = 1;
+  o.oracle_merge = oracle;
+  o.faults = faults;
+  o.faults.seed = o.scenario.seed;  // as the command line does
+  o.bus_offs = std::move(bus_offs);
+  o.stuck.after_s = 40;
+  const RunOutcome out = run_simulation(o);
+  for (const auto& p : out.problems) ADD_FAILURE() << p;
+  FaultOutcome f;
+  const auto& r = out.report;
+  const double explorable = r.explorable_volume_m3.value_or(0);
+  for (const auto& row : r.timeline)
+    if (row.explored_m3 >= 0.95 * explorable) {
+      f.t95_s = row.t_s;
+      break;
+    }
+  f.explored_pct = explorable > 0 ? 100.0 * r.explored_volume_m3.value_or(0) / explorable : 0;
+  f.wrong_merges = r.wrong_merges;
+  f.corrupt_paths_acted_on = r.extra["fault_response"]["corrupt_paths_acted_on"].get<uint64_t>();
+  const auto& fi = r.extra["faults_injected"];
+  f.injected = fi["lost"].get<uint64_t>() + fi["duplicated"].get<uint64_t>() + fi["reordered"].get<uint64_t>() +
+               fi["bus_off_periods"].get<uint64_t>();
+  return f;
+}
+
+// Issue #7's fault target on a small world with oracle merging (so the merge engine's own errors do not
+// blur it): with 10 % frame loss, 10 % duplication, 10 % reordering or two 2 s bus-off periods the team
+// still explores 95 % of the rooms, nobody acts on a corrupt path, and nothing is merged wrongly.
+// Duplication and bus-off cost at most 25 % of the time to 95 %; loss and reordering still cost more
+// (a lost frame loses a keyframe chunk's points, so the planner's map is thinner: docs/faults.md),
+// measured 1.96x and 1.21x here, bounded at 2.5x and 2x so that a regression fails (session 3's
+// deadlocks never reached 95 %).
+TEST(RunFaults, LossDuplicationReorderingAndBusOffStillExploreTheRooms) {
+  const FaultOutcome base = fault_run("fbase", true, {});
+  ASSERT_TRUE(base.t95_s) << "without faults the rooms reach 95 % (" << base.explored_pct << " %)";
+  struct Case {
+    const char* name;
+    bus::FaultConfig faults;
+    std::vector<BusOffFault> bus_offs;
+    double max_ratio;
+  };
+  bus::FaultConfig loss, dup, reorder;
+  loss.loss_probability = 0.1;
+  dup.duplicate_probability = 0.1;
+  reorder.reorder_probability = 0.1;
+  const std::vector<Case> cases = {{"floss", loss, {}, 2.5},
+                                   {"fdup", dup, {}, 1.25},
+                                   {"freorder", reorder, {}, 2.0},
+                                   {"fbusoff", {}, {{10.0, 2.0}, {30.0, 2.0}}, 1.25}};
+  for (const auto& c : cases) {
+    SCOPED_TRACE(c.name);
+    const FaultOutcome f = fault_run(c.name, true, c.faults, c.bus_offs);
+    EXPECT_GT(f.injected, 1u) << "the faults must have happened";
+    ASSERT_TRUE(f.t95_s) << "95 % not reached: " << f.explored_pct << " %";
+    EXPECT_LE(*f.t95_s, c.max_ratio * *base.t95_s) << "time to 95 %: " << *f.t95_s << " s, without faults " << *base.t95_s << " s";
+    EXPECT_EQ(f.corrupt_paths_acted_on, 0u);
+    EXPECT_EQ(f.wrong_merges, 0);
+  }
+}
+
+// The same 10 % loss with the team's own merging (mui-tare): exploration still gets there and no
+// merge is wrong.
+TEST(RunFaults, TenPercentLossWithMuiTareMergesNothingWrongly) {
+  bus::FaultConfig loss;
+  loss.loss_probability = 0.1;
+  const FaultOutcome f = fault_run("fmuitare", false, loss);
+  EXPECT_TRUE(f.t95_s) << "95 % not reached: " << f.explored_pct << " %";
+  EXPECT_EQ(f.wrong_merges, 0);
+  EXPECT_EQ(f.corrupt_paths_acted_on, 0u);
 }
 
 std::string write_file(const std::string& name, const std::string& text) {

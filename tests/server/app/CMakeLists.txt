@@ -1,0 +1,1 @@
+muitare_test(test_server_app SOURCES start_retry_test.cpp LIBS muitare_server muitare_bus)
