@@ -4,6 +4,7 @@
 
 #include <cstdint>
 
+#include "server/merge/free_space_check.hpp"
 #include "server/merge/scan_context.hpp"
 #include "server/registration/icp.hpp"
 
@@ -53,6 +54,9 @@ struct MergeConfig {
   // IsMatchValid: the per-pair relative transforms of a sequence must agree.
   double sequence_translation_tolerance_m = 2.0;
   double sequence_yaw_tolerance_rad = 0.20;
+  // ... and on height (z of the transform): the odometry's z is good to centimetres (IMU attitude), and
+  // Scan Context cannot tell floors apart; 0.5 m leaves room for a few degrees of heading error on a ramp.
+  double sequence_height_tolerance_m = 0.5;
   // Extension of a live candidate: a new keyframe predicted (through T) within this radius of a keyframe
   // of the other segment, and matching it, adds one pair to the overlap.
   double extension_radius_m = 3.0;
@@ -87,10 +91,19 @@ struct MergeConfig {
   // disagree (0 of 2, 3 of 4 in the runs measured); a garage alias between a floor's edge and the deck
   // agreed 36 times and disagreed 12 (25 %).
   double max_history_contradiction_share = 0.2;
+  // Free-space consistency (mui-tare, free_space_check.hpp): both segments' scans overlaid through T; a
+  // transform whose overlaid points fall into space the other agent saw empty in more than this share
+  // (of at least min_free_space_observed points that fell where the other one looked) is rejected as
+  // contradicted, at detection and again at the merge decision.
+  FreeSpaceConfig free_space;
+  double max_free_space_violation_share = 0.10;
+  int min_free_space_observed = 200;
 
   // --- Transform (ICP between the associated clouds, started from the descriptor yaw).
   registration::IcpConfig icp;
-  double icp_min_inlier_ratio = 0.5;   // below this the transform estimate is not trusted (candidate rejected)
+  // Below this the transform estimate is not trusted (candidate rejected). Sparse 16-line scans of a true
+  // garage overlap from different viewpoints reach only 0.3-0.4 (the free-space check refutes aliases instead).
+  double icp_min_inlier_ratio = 0.3;
   int icp_max_keyframes = 8;           // keyframes of each side accumulated into the ICP clouds
   double icp_voxel_m = 0.3;            // downsampling of the accumulated clouds before ICP
   // The refinement at the merge (precision of the merged transform): more keyframes of the overlap and a

@@ -11,6 +11,7 @@
 #include "server/merge/ring_key_index.hpp"
 #include "server/merge/sequence_matching.hpp"
 #include "server/merge/submap_graph.hpp"
+#include "server/merge/transform_checks.hpp"
 #include "server/registration/voxel_downsample.hpp"
 
 namespace muitare::server::merge {
@@ -105,6 +106,7 @@ struct Candidate {
   double planned_distance_m = 0;
   std::set<size_t> visited_other;  // keyframes of the other side passed during active merge
   registration::IcpResult icp;     // the latest ICP of this connection
+  FreeSpaceResult free_space;      // the latest free-space check of T (mui-tare)
   bool absorbed = false;           // rejected for lack of evidence, its pairs taken over by a later candidate
 
   int L() const { return static_cast<int>(pairs.size()); }
@@ -277,6 +279,8 @@ struct MergeEngine::Impl {
     if (j >= os.keyframes.size()) return;
     const double predicted_gap_m = (os.keyframes[j].position_A() - T_Aother_Snew.translation()).norm();
     if (predicted_gap_m > cfg.extension_radius_m) return;
+    // Another floor is another place, whatever the descriptor says (heights are relative to the sensor).
+    if (std::abs(os.keyframes[j].position_A().z() - T_Aother_Snew.translation().z()) > cfg.sequence_height_tolerance_m) return;
     if ((s_is_a ? c.matched_b : c.matched_a).count(j) || (s_is_a ? c.matched_a : c.matched_b).count(i)) return;
     // Yaw prior from the transform: T_Sj_Snew, in sectors.
     const double yaw = yaw_of(os.keyframes[j].T_A_S.inverse() * T_Aother_Snew);
@@ -352,6 +356,15 @@ struct MergeEngine::Impl {
     return n;
   }
 
+  // T_Aa_Ab implied by each pair of the overlap (the two sensors coincide up to the pair's yaw).
+  std::vector<Eigen::Isometry3d> pair_transforms(const Candidate& c) const {
+    std::vector<Eigen::Isometry3d> out;
+    for (const auto& p : c.pairs) {
+      out.push_back(pair_transform(kf(c.a, p.query_index).T_A_S, kf(c.b, p.target_index).T_A_S, p.yaw_rad).inverse());
+    }
+    return out;
+  }
+
   // Alg. 1's merge condition w >= w_thresh; mui-tare also asks for enough unique (non-aliased) pairs.
   bool merge_ready(const Candidate& c) const {
     if (w_of(c) < cfg.merge_threshold) return false;
@@ -410,6 +423,22 @@ struct MergeEngine::Impl {
     }
     return out;
   }
+  // Free-space consistency of T over everything both segments have scanned (free_space_check.hpp).
+  FreeSpaceResult free_space_of(const Candidate& c) const {
+    auto scans = [&](SegmentId s) {
+      std::vector<ScanRef> out;
+      for (const auto& k : store.segment(s)->keyframes) out.push_back(ScanRef{&k.T_A_S, &k.points_S});
+      return out;
+    };
+    return check_free_space_both(scans(c.a), scans(c.b), c.T_Aa_Ab, cfg.free_space);
+  }
+  // Updates the candidate's free-space figures; true when they refute T.
+  bool free_space_refutes(Candidate& c) const {
+    c.free_space = free_space_of(c);
+    return c.free_space.observed >= cfg.min_free_space_observed &&
+           c.free_space.violation_share() > cfg.max_free_space_violation_share;
+  }
+
   bool history_contradicts(const Candidate& c) const {
     const HistoryCheck h = check_history(c);
     return h.disagree >= cfg.min_contradictions && h.disagree > cfg.max_history_contradiction_share * (h.disagree + h.agree);
@@ -463,7 +492,8 @@ struct MergeEngine::Impl {
                           qs.keyframes[seq.pairs.front().query_index].path_length_m;
     const double t_path = std::abs(ts.keyframes[seq.pairs.back().target_index].path_length_m -
                                    ts.keyframes[seq.pairs.front().target_index].path_length_m);
-    if (!is_match_valid(pair_T, q_path, t_path, cfg.sequence_translation_tolerance_m, cfg.sequence_yaw_tolerance_rad)) {
+    if (!is_match_valid(pair_T, q_path, t_path, cfg.sequence_translation_tolerance_m, cfg.sequence_yaw_tolerance_rad,
+                        cfg.sequence_height_tolerance_m)) {
       ++stats.sequences_invalid;
       return Detection::kInvalid;
     }
@@ -486,7 +516,11 @@ struct MergeEngine::Impl {
     candidates.push_back(std::move(c));
     Candidate& added = candidates.back();
     emit(MergeEvent::Kind::kCandidateDetected, added);
-    if (!icp_ok) reject(added, RejectReason::kIcpFailed);
+    if (!icp_ok) {
+      reject(added, RejectReason::kIcpFailed);
+    } else if (free_space_refutes(added) && cfg.strategy == MergeStrategy::kMuiTare) {
+      reject(added, RejectReason::kContradicted);
+    }
     return Detection::kCreated;
   }
 
@@ -668,7 +702,7 @@ struct MergeEngine::Impl {
           return;
         }
         if (cfg.strategy == MergeStrategy::kMuiTare && merge_ready(c)) {
-          if (history_contradicts(c)) {
+          if (history_contradicts(c) || free_space_refutes(c)) {
             reject(c, RejectReason::kContradicted);
           } else {
             finish_merge(c, /*refine=*/true);
@@ -722,7 +756,7 @@ struct MergeEngine::Impl {
           }
         } else {
           if (merge_ready(c)) {
-            if (cfg.strategy == MergeStrategy::kMuiTare && history_contradicts(c)) {
+            if (cfg.strategy == MergeStrategy::kMuiTare && (history_contradicts(c) || free_space_refutes(c))) {
               reject(c, RejectReason::kContradicted);
             } else {
               finish_merge(c, /*refine=*/true);
@@ -914,6 +948,15 @@ std::vector<CandidateView> MergeEngine::candidates() const {
     v.icp_converged = c.icp.converged;
     v.icp_inlier_ratio = c.icp.inlier_ratio;
     v.icp_fitness = c.icp.fitness;
+    v.free_space_observed = c.free_space.observed;
+    v.free_space_violations = c.free_space.violations;
+    v.icp_horizontal_observability = horizontal_observability(c.icp.information);
+    v.tilt_deg = tilt_rad(c.T_Aa_Ab) * 180.0 / std::numbers::pi;
+    v.pair_height_spread_m = height_spread_m(impl_->pair_transforms(c));
+    for (const auto& p : c.pairs) {
+      v.pairs.push_back(CandidatePairView{p.query_index, p.target_index, impl_->kf(c.a, p.query_index).position_A(),
+                                          impl_->kf(c.b, p.target_index).position_A(), p.distance, p.alternative_distance});
+    }
     out.push_back(v);
   }
   return out;

@@ -106,6 +106,15 @@ struct MergeEvent {
 };
 const char* to_string(MergeEvent::Kind k);
 
+// One matched keyframe pair of a candidate, for offline diagnosis (replays judged against ground truth).
+struct CandidatePairView {
+  size_t index_a = 0, index_b = 0;                  // keyframe positions in their segments
+  Eigen::Vector3d p_a = Eigen::Vector3d::Zero();    // sensor of a's keyframe in A_a
+  Eigen::Vector3d p_b = Eigen::Vector3d::Zero();    // sensor of b's keyframe in A_b
+  double distance = 0;                              // Scan Context distance
+  double alternative_distance = 0;                  // best distance at another place (uniqueness)
+};
+
 // Read-only view of a candidate connection, for reports and tests.
 struct CandidateView {
   uint64_t id = 0;
@@ -126,6 +135,12 @@ struct CandidateView {
   bool icp_converged = false;
   double icp_inlier_ratio = 0;
   double icp_fitness = 0;
+  double icp_horizontal_observability = 0;  // transform_checks.hpp, of the latest ICP
+  double tilt_deg = 0;                      // roll/pitch part of T_Aa_Ab
+  double pair_height_spread_m = 0;          // heights the overlap's pairs imply, largest deviation from their median
+  int free_space_observed = 0;              // free-space check (free_space_check.hpp), latest
+  int free_space_violations = 0;
+  std::vector<CandidatePairView> pairs;     // the overlap's pairs
 };
 
 struct MergeStats {

@@ -80,7 +80,7 @@ double wrap(double a) {
 }  // namespace
 
 bool is_match_valid(const std::vector<Eigen::Isometry3d>& pair_T, double query_path_m, double target_path_m,
-                    double translation_tolerance_m, double yaw_tolerance_rad) {
+                    double translation_tolerance_m, double yaw_tolerance_rad, double height_tolerance_m) {
   if (pair_T.empty()) return false;
   for (const auto& T : pair_T) {
     if (!T.matrix().allFinite()) return false;
@@ -93,6 +93,10 @@ bool is_match_valid(const std::vector<Eigen::Isometry3d>& pair_T, double query_p
     const bool yaw_ok = std::abs(wrap(yaw_of(T) - ref_yaw)) <= yaw_tolerance_rad;
     const bool t_ok = (T.translation() - ref.translation()).head<2>().norm() <= translation_tolerance_m;
     if (yaw_ok && t_ok) ++agree;
+  }
+  // Heights: every pair (not 3 in 4: one floor-aliased pair is enough to doubt the whole sequence).
+  for (const auto& T : pair_T) {
+    if (std::abs(T.translation().z() - ref.translation().z()) > height_tolerance_m) return false;
   }
   // All but at most one pair in four must agree.
   if (4 * agree < 3 * pair_T.size()) return false;

@@ -6,6 +6,7 @@
 
 #include <Eigen/Geometry>
 #include <cstddef>
+#include <limits>
 #include <vector>
 
 namespace muitare::server::merge {
@@ -52,8 +53,13 @@ Eigen::Isometry3d pair_transform(const Eigen::Isometry3d& T_Aq_Sq, const Eigen::
 
 // IsMatchValid. pair_T: pair_transform() of every pair; query_path / target_path: odometry distance
 // travelled between the first and last pair on each side.
+// height_tolerance_m: every pair's implied height (z of T) must lie this close to the median pair's: the
+// odometry's z is good to centimetres, so pairs that disagree by a floor (3.2 m in the garage; one side on
+// a ramp, the other on a flat floor) are not one place, however alike Scan Context (heights relative to
+// the sensor) finds them.
 bool is_match_valid(const std::vector<Eigen::Isometry3d>& pair_T, double query_path_m, double target_path_m,
-                    double translation_tolerance_m, double yaw_tolerance_rad);
+                    double translation_tolerance_m, double yaw_tolerance_rad,
+                    double height_tolerance_m = std::numeric_limits<double>::infinity());
 
 // The yaw-only part of a transform (rotation about z), radians.
 double yaw_of(const Eigen::Isometry3d& T);

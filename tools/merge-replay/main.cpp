@@ -22,8 +22,9 @@ int main(int argc, char** argv) {
   using namespace muitare;
   using namespace muitare::server::merge;
   std::string path, truth_path;
+  bool dump_pairs = false;
   MergeConfig cfg;
-  const char* usage = "usage: muitare-merge LOG [--strategy mui-tare|smmr|trust] [--truth FILE] [--set NAME=VALUE]...\n";
+  const char* usage = "usage: muitare-merge LOG [--strategy mui-tare|smmr|trust] [--truth FILE [--pairs]] [--set NAME=VALUE]...\n";
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     if (a == "--strategy" && i + 1 < argc) {
@@ -60,6 +61,8 @@ int main(int argc, char** argv) {
       const double v = std::strtod(kv.c_str() + eq + 1, nullptr);
       if (field != nullptr) *field = v;
       if (ifield != nullptr) *ifield = static_cast<int>(v);
+    } else if (a == "--pairs") {
+      dump_pairs = true;  // with --truth: every connection's pairs with their true world positions
     } else if (a == "--truth" && i + 1 < argc) {
       truth_path = argv[++i];
     } else if (path.empty() && a.rfind("--", 0) != 0) {
@@ -130,7 +133,8 @@ int main(int argc, char** argv) {
                                 {"reason", to_string(c.reason)}, {"L", c.overlap_length}, {"w", c.w},
                                 {"verify_distance_m", c.verify_distance_m}, {"verify_time_s", c.verify_time_s},
                                 {"distinctive_pairs", c.distinctive_pairs}, {"contradictions", c.contradictions}, {"icp_converged", c.icp_converged}, {"icp_inlier_ratio", c.icp_inlier_ratio},
-                                {"icp_fitness", c.icp_fitness}, {"T_Aa_Ab", mat(c.T_Aa_Ab)}});
+                                {"icp_fitness", c.icp_fitness}, {"icp_horizontal_observability", c.icp_horizontal_observability},
+                                {"tilt_deg", c.tilt_deg}, {"fs_observed", c.free_space_observed}, {"fs_violations", c.free_space_violations}, {"pair_height_spread_m", c.pair_height_spread_m}, {"T_Aa_Ab", mat(c.T_Aa_Ab)}});
     if (truth) {
       const auto ta = truth->T_W_A.find(c.a.agent);
       const auto tb = truth->T_W_A.find(c.b.agent);
@@ -138,6 +142,20 @@ int main(int argc, char** argv) {
         const auto err = server::merge_error(ta->second.inverse() * tb->second, c.T_Aa_Ab);
         j["connections"].back()["trans_err_m"] = err.trans_err_m;
         j["connections"].back()["rot_err_deg"] = err.rot_err_deg;
+        // Pairs whose two keyframes truly lie within 3 m of each other (3-D: another floor is not).
+        int true_pairs = 0;
+        nlohmann::json pj = nlohmann::json::array();
+        for (const auto& p : c.pairs) {
+          const Eigen::Vector3d wa = ta->second * p.p_a, wb = tb->second * p.p_b;
+          const double gap = (wa - wb).norm();
+          true_pairs += gap <= 3.0 ? 1 : 0;
+          if (dump_pairs) {
+            pj.push_back({{"ia", p.index_a}, {"ib", p.index_b}, {"d", p.distance}, {"alt", p.alternative_distance},
+                          {"W_a", {wa.x(), wa.y(), wa.z()}}, {"W_b", {wb.x(), wb.y(), wb.z()}}, {"gap_m", gap}});
+          }
+        }
+        j["connections"].back()["true_pairs"] = true_pairs;
+        if (dump_pairs) j["connections"].back()["pairs"] = pj;
       }
     }
   }
