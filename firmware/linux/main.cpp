@@ -3,7 +3,7 @@
 //   muitare-agent --bus socketcan:vcan0|bus:NAME --node N [--session S] [--drive can|none]
 //                 [--auto-start] [--watchdog-ms MS] [--bandwidth BYTES_PER_S] [--duration-s S]
 //                 [--stats-s S] [--lidar vlp16:[ADDR:]PORT|none] [--lidar-mount inverted|upright]
-//                 [--lidar-xyz X,Y,Z]
+//                 [--lidar-xyz X,Y,Z] [--keyframe-cm CM]
 //
 // The server link and (with --drive can) the drive controller node share the bus: velocity commands
 // go to node 0x40+N, its WheelOdometry and Attitude (the drive board's IMU) are fused into the 3D
@@ -62,7 +62,7 @@ int usage(const char* why) {
                "usage: muitare-agent --bus socketcan:IF|bus:NAME --node N [--session S] [--drive can|none]\n"
                "                     [--auto-start] [--watchdog-ms MS] [--bandwidth B_PER_S] [--duration-s S]\n"
                "                     [--stats-s S] [--lidar vlp16:[ADDR:]PORT|none]\n"
-               "                     [--lidar-mount inverted|upright] [--lidar-xyz X,Y,Z]\n",
+               "                     [--lidar-mount inverted|upright] [--lidar-xyz X,Y,Z] [--keyframe-cm CM]\n",
                why);
   return 2;
 }
@@ -96,6 +96,7 @@ alignas(linux_agent::Vlp16UdpSource) unsigned char g_lidar_storage[sizeof(linux_
 int main(int argc, char** argv) {
   std::string bus;
   unsigned long node = 0, session = 0, watchdog_ms = 1000, bandwidth = 20000, duration_s = 0, stats_s = 5;
+  unsigned long keyframe_cm = 0;  // 0: the firmware's default keyframe spacing
   bool auto_start = false, can_drive = true;
   std::string lidar_endpoint;  // empty: no lidar
   sensor::Vlp16ScanAssembler::Config lidar_cfg;
@@ -152,6 +153,8 @@ int main(int argc, char** argv) {
     } else if (a == "--lidar-xyz" && v != nullptr) {
       if (!parse_xyz(v, lidar_xyz)) return usage("--lidar-xyz takes X,Y,Z in metres (|v| < 10)");
       ++i;
+    } else if (a == "--keyframe-cm") {
+      if (!need(1000, keyframe_cm) || keyframe_cm < 10) return usage("--keyframe-cm takes 10..1000 (centimetres)");
     } else {
       return usage(("unknown or incomplete option " + a).c_str());
     }
@@ -177,6 +180,7 @@ int main(int argc, char** argv) {
   cfg.auto_start = auto_start;
   cfg.watchdog_us = static_cast<TimeUs>(watchdog_ms) * 1000u;
   cfg.link.bandwidth_bytes_per_s = static_cast<uint32_t>(bandwidth);
+  if (keyframe_cm > 0) cfg.keyframe.min_distance_m = static_cast<float>(keyframe_cm) * 0.01f;
   cfg.T_base_sensor.t = lidar_xyz;  // the rotation of the mount is the decoder's (lidar_cfg.mount)
   const TimeUs start = bus::monotonic_now_us();
   if (agent->init(cfg, start) != Status::kOk) {

@@ -7,14 +7,18 @@ muitare_test(test_hil_robustness
 add_dependencies(test_hil_robustness muitare-canbus muitare-server muitare-agent)
 
 # The whole run: userspace bus (vcan0 is not guaranteed), `make hil`'s defaults (campus-patch, 3 robots
-# released near each other, seed 4, 90 s) with all its checks but the merge count. Measured (docs/hil.md):
-# the first merge of a run came at 26-69 s in 5 of 5 90 s runs, but the clean-clone CI run of session 3
-# had none in 90 s (99.4 % explored, correct candidates still verifying): in real time the merge time
-# varies too much for a gate, so CI prints the merges (INFO line) and `make hil` checks them.
+# released near each other, seed 4, 120 s, lidar at 360 columns) with all its checks, RUN_SERIAL: a
+# real-time run that CI's `ctest -j2` would otherwise put beside the heaviest tests on 2 cores.
+# The merge count is printed, not required: measured in session 4 (docs/hil.md) the server keeps up
+# under load (busy 9-24 %, step p99 under 1 ms), every run had a correct candidate by 38-72 s, but the
+# merge engine's decision rules (its history-contradiction share) rejected true candidates in about a
+# third of the runs, so a merge within 120 s is not sure. What is checked instead, and can fail: a merge
+# candidate within 1.5 m / 5 degrees of the truth (the offline replay of the run's can.log through the
+# same engine), and no wrong merge.
 add_test(NAME hil_run
-  COMMAND ${CMAKE_SOURCE_DIR}/tools/hil/run ${CMAKE_BINARY_DIR} --bus userspace --seconds 90
-          --out ${CMAKE_BINARY_DIR}/hil-runs --name ctest --min-merges 0)
-set_tests_properties(hil_run PROPERTIES LABELS "hil" TIMEOUT 180)
+  COMMAND ${CMAKE_SOURCE_DIR}/tools/hil/run ${CMAKE_BINARY_DIR} --bus userspace --seconds 120
+          --out ${CMAKE_BINARY_DIR}/hil-runs --name ctest --min-merges 0 --min-correct-candidates 1)
+set_tests_properties(hil_run PROPERTIES LABELS "hil" TIMEOUT 300 RUN_SERIAL TRUE)
 
 # SocketCAN re-open after the interface is deleted and created again: skipped without kernel CAN, run for
 # real in the vcan VM (tools/vcan-vm/run runs every program in BUILD/vm-tests).
