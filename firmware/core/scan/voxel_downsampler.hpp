@@ -5,21 +5,20 @@
 // Voxels live in a dense array (first-seen order) indexed by a fixed open-addressing table of uint16.
 //
 // Point budget: when a new voxel would exceed the budget, the grid coarsens gradually: the leaf grows
-// by 2^(1/4) (x1.19) per level and every voxel is re-binned by its centroid into the coarser grid
-// (sums and counts merged), so a keyframe keeps using most of its budget instead of halving it as a
-// leaf doubling did. The coarser grid is not nested in the finer one, so the result is not exactly
-// the voxelization of the whole scan at the final leaf; what holds instead (tested):
+// by 2^(1/8) (x1.09) per level and every voxel is re-binned by its centroid into the coarser grid
+// (sums and counts merged), so a keyframe keeps using most of its budget (>= 3/4 on dense scans,
+// tested) instead of halving it as a leaf doubling did. The coarser grid is not nested in the finer
+// one, so the result is not exactly the voxelization of the whole scan at the final leaf; what holds
+// instead (tested):
 //   - every output point is the exact mean of a disjoint group of the accepted points, and at most
 //     one output point lies in each cell of the final grid (its centroid lies in its own cell);
 //   - every accepted point is within max_point_offset_m() (per axis) of its group's centroid: the
 //     base leaf plus the leaf of every level the grid was re-binned to;
 //   - so each output point is within max_point_offset_m() + leaf_size_m() (per axis) of a centroid of
 //     the exact voxelization at the final leaf, and each of those within the same of an output point.
-// One coarsening may skip levels: the previous scan's accepted-point count predicts how much of this
-// scan is still to come (a surface's voxel count falls with the square of the leaf), minus two levels
-// of margin, so a dense scan needs a few re-binning passes instead of one per level. After a pass
-// that freed less than an eighth of the budget the next level follows at once (no pass that buys a
-// handful of voxels). Only at kMaxLevel are points dropped (leaf 1024 x the base).
+// A pass that freed less than a sixteenth of the budget is followed by the next level at once. With
+// carry_start_level(true) the first coarsening of a scan jumps close to the previous scan's final
+// level (fewer passes). Only at kMaxLevel are points dropped (leaf 1024 x the base).
 //
 // Key range: |floor(p / leaf)| < 1024 in x and y (11 bits each) and < 512 in z (10 bits) at the base
 // leaf (coarser levels only shrink it); configure() refuses ranges that would not fit, so packing
