@@ -3,6 +3,7 @@
 add_library(muitare_explore
   submap_planner.cpp
   world/world_model.cpp
+  world/floor_layers.cpp
   world/grid_alignment.cpp
   graph/graph.cpp
   graph/nav_graph.cpp

@@ -23,6 +23,13 @@ constexpr float kStructureGapM = 0.3f;
 constexpr float kFootprintMarginM = 0.15f;
 // How far into never-observed columns a frontier looks (see recompute_flags).
 constexpr double kFrontierDepthM = 2.0;
+// Cell layers (floor_layers.hpp): a floor's layer starts this far under its ground (its slab, the ceiling
+// of the storey below seen from there, belongs to it); two floors are at least this far apart.
+constexpr double kLayerBelowFloorM = 0.5;
+constexpr double kMinFloorSeparationM = 2.0;
+// A height is a floor when this many columns (0.5 m: 50 m2) that hold more than one ground level have one
+// within a bin of it: a storey seen from below (its ceiling) or above. A 4 m ramp rises a bin every 1.1 m.
+constexpr int kMinFloorColumns = 200;
 }  // namespace
 
 bool WorldModel::excluded(const Eigen::Vector3f& p) const {
@@ -34,7 +41,10 @@ bool WorldModel::excluded(const Eigen::Vector3f& p) const {
   return false;
 }
 
-WorldModel::WorldModel(const ExploreConfig& config) : config_(config), sensor_height_m_(config.sensor_height_m) {}
+WorldModel::WorldModel(const ExploreConfig& config)
+    : config_(config),
+      sensor_height_m_(config.sensor_height_m),
+      layers_(config.cell_size_z_m, kLayerBelowFloorM, kMinFloorSeparationM) {}
 
 size_t WorldModel::add_scan(const Eigen::Isometry3d& T_M_S, std::span<const Eigen::Vector3f> points_S) {
   if (!T_M_S.matrix().allFinite()) return points_S.size();
@@ -44,6 +54,7 @@ size_t WorldModel::add_scan(const Eigen::Isometry3d& T_M_S, std::span<const Eige
   const float rmax = static_cast<float>(config_.max_point_range_m);
   const double res = config_.column_size_m;
   size_t dropped = 0;
+  const float scan_ground_z = origin.z() - static_cast<float>(sensor_height_m_);  // this scan's floor
   // Height of the sensor above the ground it stands on, measured from this scan: the most common height
   // drop to the points 1.5-8 m around it (flat ground is one height; walls and boxes spread over many).
   std::array<int, kHeightHistogramBins> height_histogram{};
@@ -69,7 +80,7 @@ size_t WorldModel::add_scan(const Eigen::Isometry3d& T_M_S, std::span<const Eige
       continue;
     }
     insert_ground_point(ix, iy, p);
-    insert_surface_point(p, range);
+    insert_surface_point(p, range, scan_ground_z);
     const float dxy2 = (p.head<2>() - origin.head<2>()).squaredNorm();
     const int hb = static_cast<int>(std::floor((origin.z() - p.z()) / kHeightHistogramBinM));
     if (dxy2 >= 1.5f * 1.5f && dxy2 <= 8.0f * 8.0f && hb >= 0 && hb < kHeightHistogramBins) ++height_histogram[hb];
@@ -83,6 +94,8 @@ size_t WorldModel::add_scan(const Eigen::Isometry3d& T_M_S, std::span<const Eige
   }
   // The blind zone under the sensor: assumed ground at the sensor's foot (see footprint_fill_radius_m).
   const float zg = origin.z() - static_cast<float>(sensor_height_m_);
+  // The first ground a robot stands on: the first floor once a second one is found (detect_floors).
+  if (!has_start_ground_) start_ground_z_ = zg, has_start_ground_ = true;
   const double r = config_.footprint_fill_radius_m;
   int cx = 0, cy = 0;
   if (r > 0 && grid_index(origin.x(), res, &cx) && grid_index(origin.y(), res, &cy)) {
@@ -228,7 +241,14 @@ void WorldModel::place_footprint(int ix, int iy, GroundLevel& g) const {
   g.fits = best >= r2;
 }
 
-void WorldModel::insert_surface_point(const Eigen::Vector3f& p, float range) {
+void WorldModel::count_voxel(const SurfaceVoxel& v, int sign) {
+  if (!v.from_level) return;
+  CellCounts& cc = cells_[v.cell];
+  cc.surface += sign;
+  if (!v.resolved()) cc.uncovered += sign;
+}
+
+void WorldModel::insert_surface_point(const Eigen::Vector3f& p, float range, float scan_ground_z) {
   const double res = config_.voxel_size_m;
   const Index3 vi{static_cast<int>(std::floor(p.x() / res)), static_cast<int>(std::floor(p.y() / res)),
                   static_cast<int>(std::floor(p.z() / res))};
@@ -237,22 +257,29 @@ void WorldModel::insert_surface_point(const Eigen::Vector3f& p, float range) {
   if (inserted) {
     SurfaceVoxel v;
     v.z_min = v.z_max = p.z();
-    v.cell = cell_key(p.cast<double>());
+    v.seen_from_z_min = v.seen_from_z_max = scan_ground_z;
+    v.cell = cell_key(Eigen::Vector3d((vi.x + 0.5) * res, (vi.y + 0.5) * res, (vi.z + 0.5) * res));
     voxels_.push_back(v);
     cell_voxels_[v.cell].push_back(*id);
-    CellCounts& cc = cells_[v.cell];
-    ++cc.surface;
-    ++cc.uncovered;
+    cells_[v.cell];  // the cell exists (unexplored until seen from its floor)
   }
   SurfaceVoxel& v = voxels_[*id];
   v.sum += p;
   ++v.count;
   v.z_min = std::min(v.z_min, p.z());
   v.z_max = std::max(v.z_max, p.z());
-  if (!v.covered && range <= config_.coverage_range_m) {
-    if (!v.given_up) --cells_[v.cell].uncovered;
-    v.covered = true;
-    ++covered_count_;
+  v.seen_from_z_min = std::min(v.seen_from_z_min, scan_ground_z);
+  v.seen_from_z_max = std::max(v.seen_from_z_max, scan_ground_z);
+  // Without floors (one level) everything counts.
+  const bool from_level =
+      v.from_level || layers_.floors().empty() || unpack_key(v.cell).z == layers_.layer(scan_ground_z);
+  const bool covered = v.covered || range <= config_.coverage_range_m;
+  if (from_level != v.from_level || covered != v.covered) {
+    count_voxel(v, -1);
+    if (covered && !v.covered) ++covered_count_;
+    v.from_level = from_level;
+    v.covered = covered;
+    count_voxel(v, +1);
   }
 }
 
@@ -377,7 +404,9 @@ void WorldModel::update() {
         --cells_[cell_key(p)].frontiers;
       }
     }
+    count_levels(c, -1);
     recompute_ground(c);
+    count_levels(c, +1);
     log_change(ci.ix, ci.iy, c);
   }
   // 2. Flags of every column whose flags read a touched column: the 3 x 3 neighbourhood (ground neighbours,
@@ -396,6 +425,78 @@ void WorldModel::update() {
     }
   }
   dirty_.clear();
+  detect_floors();
+}
+
+void WorldModel::count_levels(const Column& c, int sign) {
+  if (c.ground.size() < 2) return;
+  for (const GroundLevel& g : c.ground) {
+    const int bin = static_cast<int>(std::floor(g.z / config_.ground_bin_m));
+    if ((level_histogram_[bin] += sign) == 0) level_histogram_.erase(bin);
+  }
+}
+
+// A new floor: the first bin (bottom up) whose columns, with its two neighbour bins, reach kMinFloorColumns
+// away from every known floor; its height is their mean.
+void WorldModel::detect_floors() {
+  for (const auto& [bin, n] : level_histogram_) {
+    auto count = [&](int b) {
+      auto it = level_histogram_.find(b);
+      return it == level_histogram_.end() ? 0 : it->second;
+    };
+    const int lo = count(bin - 1), hi = count(bin + 1), total = lo + n + hi;
+    if (total < kMinFloorColumns || n < lo || n < hi) continue;  // the peak of its neighbourhood only
+    const double z = config_.ground_bin_m * ((bin - 1 + 0.5) * lo + (bin + 0.5) * n + (bin + 1 + 0.5) * hi) / total;
+    if (layers_.has_floor_near(z) || (has_start_ground_ && std::abs(z - start_ground_z_) < kMinFloorSeparationM))
+      continue;
+    // The first storey found: the start ground becomes a floor too (until then one level, the plain grid).
+    std::vector<double> floors{z};
+    if (layers_.floors().empty() && has_start_ground_) floors.push_back(start_ground_z_);
+    add_floors(floors);
+    return;  // at most one per update; the histogram is unchanged, the next update() looks again
+  }
+}
+
+void WorldModel::add_floors(const std::vector<double>& floors) {
+  std::vector<CellBox> exhausted;
+  for (const auto& [key, counts] : cells_)
+    if (counts.exhausted) exhausted.push_back(cell_bounds(unpack_key(key)));
+  bool changed = false;
+  for (double z : floors) changed = layers_.add_floor(z) || changed;
+  if (changed) rekey_cells(exhausted);
+}
+
+// Every voxel and frontier into the cell of the new layers. A cell keeps its exhausted verdict only when a
+// cell with the very same bounds had it (a layer split by the new floor is judged again).
+void WorldModel::rekey_cells(const std::vector<CellBox>& exhausted_before) {
+  ++rekeys_;
+  cells_.clear();
+  cell_voxels_.clear();
+  const double res = config_.voxel_size_m;
+  for (uint32_t id = 0; id < voxels_.size(); ++id) {
+    SurfaceVoxel& v = voxels_[id];
+    const Eigen::Vector3f m = v.mean();
+    const Eigen::Vector3d centre((std::floor(m.x() / res) + 0.5) * res, (std::floor(m.y() / res) + 0.5) * res,
+                                 (std::floor(m.z() / res) + 0.5) * res);
+    v.cell = cell_key(centre);
+    cell_voxels_[v.cell].push_back(id);
+    // Seen from its layer: the heights it was seen from overlap the layer (the extremes only are kept).
+    const WorldModel::CellBox b = cell_bounds(unpack_key(v.cell));
+    v.from_level = v.seen_from_z_max >= b.min.z() && v.seen_from_z_min < b.max.z();
+    cells_[v.cell];
+    count_voxel(v, +1);
+  }
+  const double cres = config_.column_size_m;
+  columns_.for_each([&](int ix, int iy, const Column& c) {
+    for (const GroundLevel& g : c.ground)
+      if (g.frontier) ++cells_[cell_key(Eigen::Vector3d((ix + 0.5) * cres, (iy + 0.5) * cres, g.z))].frontiers;
+  });
+  for (auto& [key, counts] : cells_) {
+    const CellBox b = cell_bounds(unpack_key(key));
+    for (const CellBox& o : exhausted_before)
+      if ((o.min - b.min).cwiseAbs().maxCoeff() < 1e-6 && (o.max - b.max).cwiseAbs().maxCoeff() < 1e-6)
+        counts.exhausted = true;
+  }
 }
 
 const std::vector<uint32_t>* WorldModel::cell_voxels(uint64_t cell) const {
@@ -409,8 +510,9 @@ void WorldModel::give_up_voxel(uint32_t id) {
   if (id >= voxels_.size()) return;
   SurfaceVoxel& v = voxels_[id];
   if (v.resolved()) return;
+  count_voxel(v, -1);
   v.given_up = true;
-  --cells_[v.cell].uncovered;
+  count_voxel(v, +1);
 }
 
 void WorldModel::give_up_frontier(uint64_t key) { given_up_frontiers_.insert(key); }
@@ -433,13 +535,17 @@ bool WorldModel::is_ground_voxel(const SurfaceVoxel& v) const {
 
 Index3 WorldModel::cell_index(const Eigen::Vector3d& p) const {
   return {static_cast<int>(std::floor(p.x() / config_.cell_size_xy_m)),
-          static_cast<int>(std::floor(p.y() / config_.cell_size_xy_m)),
-          static_cast<int>(std::floor(p.z() / config_.cell_size_z_m))};
+          static_cast<int>(std::floor(p.y() / config_.cell_size_xy_m)), layers_.layer(p.z())};
 }
 
 Eigen::Vector3d WorldModel::cell_center(const Index3& c) const {
-  return {(c.x + 0.5) * config_.cell_size_xy_m, (c.y + 0.5) * config_.cell_size_xy_m,
-          (c.z + 0.5) * config_.cell_size_z_m};
+  const CellBox b = cell_bounds(c);
+  return 0.5 * (b.min + b.max);
+}
+
+WorldModel::CellBox WorldModel::cell_bounds(const Index3& c) const {
+  const double s = config_.cell_size_xy_m;
+  return {{c.x * s, c.y * s, layers_.layer_min(c.z)}, {(c.x + 1) * s, (c.y + 1) * s, layers_.layer_max(c.z)}};
 }
 
 }  // namespace muitare::explore

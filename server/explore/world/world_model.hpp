@@ -13,12 +13,14 @@
 
 #include <Eigen/Geometry>
 #include <span>
+#include <map>
 #include <unordered_map>
 #include <unordered_set>
 #include <vector>
 
 #include "server/explore/explore_config.hpp"
 #include "server/explore/world/flat_key_map.hpp"
+#include "server/explore/world/floor_layers.hpp"
 #include "server/explore/world/tiled_grid.hpp"
 #include "server/explore/world/voxel_key.hpp"
 
@@ -60,13 +62,17 @@ class WorldModel {
     uint32_t count = 0;
     bool covered = false;
     bool given_up = false;  // a viewpoint the agent stood at should have seen it, yet it is not covered
+    // Seen from ground in its own cell's layer (a robot on that floor): only such voxels count in the cell's
+    // status, so a floor seen from below (its slab's underside) or above is not explored from there.
+    bool from_level = false;
+    float seen_from_z_min = 0, seen_from_z_max = 0;  // ground heights of the scans that saw it
     uint64_t cell = 0;      // subspace cell key
     bool resolved() const { return covered || given_up; }
     Eigen::Vector3f mean() const { return sum / static_cast<float>(count); }
   };
   struct CellCounts {
-    int surface = 0;     // surface voxels in the cell
-    int uncovered = 0;   // ... not yet covered
+    int surface = 0;     // surface voxels in the cell seen from its own floor (SurfaceVoxel::from_level)
+    int uncovered = 0;   // ... not yet covered (nor given up)
     int frontiers = 0;   // ground frontiers in the cell
     bool exhausted = false;  // a local planner found nothing it can cover here: explored from now on
   };
@@ -113,22 +119,46 @@ class WorldModel {
   // Whether a column has any observation in [z - below, z + above].
   static bool observed_near(const Column* c, float z, float below, float above);
 
+  // Subspace cells: cell_size_xy_m squares in xy; in z the layers of FloorLayers (aligned to the floors
+  // found in the ground, see floor_layers.hpp), so one cell never holds the ground of two floors. A cell key
+  // changes when a floor is added (cells are re-keyed then; floors() grows).
+  struct CellBox {
+    Eigen::Vector3d min, max;  // metres, [min, max)
+  };
   Index3 cell_index(const Eigen::Vector3d& p) const;
   uint64_t cell_key(const Eigen::Vector3d& p) const { return pack_key(cell_index(p)); }
   Eigen::Vector3d cell_center(const Index3& c) const;
+  CellBox cell_bounds(const Index3& c) const;
+  // Whether a cell is in the layer of ground at height ground_z (an agent standing there is on its floor).
+  bool cell_at_ground_level(uint64_t cell, double ground_z) const {
+    return unpack_key(cell).z == layers_.layer(ground_z);
+  }
+  // The floors found so far (ground heights in M, sorted): none in a one-level world (the cell layers are
+  // then the plain cell_size_z_m grid); once a height at which many columns hold ground with other ground
+  // above or below it (a storey) is found, that and the ground under the first scan, and so on.
+  const std::vector<double>& floors() const { return layers_.floors(); }
+  // How often the cells were re-keyed because a floor was added.
+  int cell_rekeys() const { return rekeys_; }
   size_t covered_voxels() const { return covered_count_; }
   const ExploreConfig& config() const { return config_; }
 
  private:
   void insert_ground_point(int ix, int iy, const Eigen::Vector3f& p);
   void place_footprint(int ix, int iy, GroundLevel& g) const;
-  void insert_surface_point(const Eigen::Vector3f& p, float range);
+  void insert_surface_point(const Eigen::Vector3f& p, float range, float scan_ground_z);
+  // A voxel's contribution to its cell's counts, to apply a change to it as the difference.
+  void count_voxel(const SurfaceVoxel& v, int sign);
   void recompute_ground(Column& c) const;
   void recompute_flags(int ix, int iy, Column& c);
   void mark_dirty(int ix, int iy, Column& c);
   void log_change(int ix, int iy, Column& c);
 
   bool excluded(const Eigen::Vector3f& p) const;
+  // Floors: the ground levels of multi-level columns per height bin (kept in update()), a new floor from it.
+  void count_levels(const Column& c, int sign);
+  void detect_floors();
+  void add_floors(const std::vector<double>& floors);
+  void rekey_cells(const std::vector<CellBox>& exhausted_before);
 
   ExploreConfig config_;
   double sensor_height_m_;
@@ -144,6 +174,11 @@ class WorldModel {
   std::unordered_map<uint64_t, CellCounts> cells_;
   std::unordered_set<uint64_t> given_up_frontiers_;
   size_t covered_count_ = 0;
+  FloorLayers layers_;
+  double start_ground_z_ = 0;  // ground under the first scan
+  bool has_start_ground_ = false;
+  std::map<int, int> level_histogram_;  // ground-level bin (ground_bin_m) -> multi-level columns with a level there
+  int rekeys_ = 0;
 };
 
 }  // namespace muitare::explore

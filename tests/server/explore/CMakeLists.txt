@@ -3,7 +3,7 @@ target_link_libraries(muitare_explore_testworld PUBLIC muitare_explore)
 
 muitare_test(test_server_explore
   SOURCES world_model_test.cpp graph_test.cpp incremental_nav_graph_test.cpp footprint_test.cpp coverage_test.cpp
-          bad_input_test.cpp
+          bad_input_test.cpp completion_rules_test.cpp
           exploration_test.cpp
   LIBS muitare_explore_testworld)
 
@@ -15,3 +15,5 @@ target_link_libraries(bench-explore PRIVATE muitare_explore_testworld)
 muitare_test(test_server_explore_oracle SOURCES oracle_run_test.cpp LIBS muitare_runner TIMEOUT 600)
 # Multi-level traversability on the simulator's garage (its mesh, ray caster and lidar geometry).
 muitare_test(test_server_explore_garage SOURCES garage_ramp_test.cpp LIBS muitare_explore muitare_sim)
+# Cell layers aligned to floors: the layer table, floors in scans, the planner on two stacked floors.
+muitare_test(test_server_explore_floors SOURCES floor_layers_test.cpp LIBS muitare_explore_testworld)
