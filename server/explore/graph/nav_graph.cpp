@@ -9,6 +9,8 @@ namespace muitare::explore {
 
 namespace {
 constexpr double kBridgeGapM = 1.0;
+// See slope_continues(): the ground beyond a steep edge must slope at least this fraction as much.
+constexpr float kSlopeContinuesFraction = 0.4f;
 // Slot order: the 8 neighbouring directions.
 constexpr int kDirs[NavGraph::kSlots][2] = {{-1, -1}, {-1, 0}, {-1, 1}, {0, -1}, {0, 1}, {1, -1}, {1, 0}, {1, 1}};
 
@@ -75,6 +77,19 @@ bool compute_steepness(NavGraph& nav, const NavEdgeRule& rule, int u) {
   return changed;
 }
 
+// Whether the height change from u to its neighbour v (direction dx, dy) continues beyond them: the ground
+// before u (u - d to u) or after v (v to v + d) slopes the same way at least kSlopeContinuesFraction as much.
+bool slope_continues(const NavGraph& nav, const NavEdgeRule& rule, int u, int v, int dx, int dy) {
+  const float zu = nav.graph.pos[u].z(), zv = nav.graph.pos[v].z(), dz = zv - zu;
+  const float dist = static_cast<float>(rule.res * std::sqrt(double(dx * dx + dy * dy)));
+  const float max_dz = std::max(rule.step, rule.slope_tan * dist);
+  const float want = kSlopeContinuesFraction * dz * dz;
+  const int b = nav.level_near(nav.ix[u] - dx, nav.iy[u] - dy, zu - dz, max_dz);
+  if (b >= 0 && (zu - nav.graph.pos[b].z()) * dz >= want) return true;
+  const int a = nav.level_near(nav.ix[v] + dx, nav.iy[v] + dy, zv + dz, max_dz);
+  return a >= 0 && (nav.graph.pos[a].z() - zv) * dz >= want;
+}
+
 bool compute_node_edges(NavGraph& nav, const WorldModel& world, const NavEdgeRule& rule, int u) {
   const float z = nav.graph.pos[u].z();
   const int ux = nav.ix[u], uy = nav.iy[u];
@@ -95,6 +110,11 @@ bool compute_node_edges(NavGraph& nav, const WorldModel& world, const NavEdgeRul
       len = (gap + 1) * dist;
       v = nav.level_near(ux + (gap + 1) * dx, uy + (gap + 1) * dy, z, std::max(rule.step, rule.slope_tan * len));
     }
+    // A height change above the step limit is a slope only where the ground goes on sloping that way before
+    // u or after v: a ramp's side or a kerb between flat ground on both sides is a step (at 0.5 m columns a
+    // 0.2 m kerb looks like a 22 degree slope), which the vehicle cannot climb.
+    if (v >= 0 && len == dist && std::abs(nav.graph.pos[v].z() - z) > rule.step && !slope_continues(nav, rule, u, v, dx, dy))
+      v = -1;
     // No entering ground steeper than max_slope_deg or too tight for the robot's footprint.
     if (v >= 0 && (nav.steep[v] || nav.tight[v])) v = -1;
     // Two nodes that fit can still pinch between them (offsets on either side of a thin wall's end): near

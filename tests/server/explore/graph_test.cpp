@@ -117,7 +117,7 @@ TEST(NavGraph, FloorsConnectOnlyThroughTheRamp) {
 
 // A lower floor and an upper deck joined at x = 20, either by a ramp of a given run or by a bare step: the
 // traversability graph joins the levels only when the slope (max_slope_deg) or the step (max_step_m) allows.
-bool levels_joined(double deck_height, double ramp_run) {
+bool levels_joined(double deck_height, double ramp_run, ExploreConfig cfg = {}) {
   test::SyntheticWorld world;
   auto slab = [](double x0, double x1, double z_top) {
     test::Box b;
@@ -135,7 +135,6 @@ bool levels_joined(double deck_height, double ramp_run) {
     ramp.pitch = -angle;
     world.boxes.push_back(ramp);
   }
-  ExploreConfig cfg;
   cfg.limit_surface_slope = true;
   WorldModel w(cfg);
   test::Lidar lidar;
@@ -162,6 +161,21 @@ TEST(NavGraph, SlopeAboveLimitDoesNotJoinLevels) { EXPECT_FALSE(levels_joined(2.
 TEST(NavGraph, SlopeJustWithinLimitJoinsLevels) { EXPECT_TRUE(levels_joined(2.0, 5.5)); }    // 20 degrees
 TEST(NavGraph, StepAboveLimitDoesNotJoinLevels) { EXPECT_FALSE(levels_joined(0.5, 0)); }     // 0.5 m > 0.35 m
 TEST(NavGraph, LowStepJoinsLevels) { EXPECT_TRUE(levels_joined(0.2, 0)); }                   // 0.2 m <= 0.35 m
+
+// The simulator's vehicle (0.12 m skids, body 0.095 m above the ground, 15 degrees stable): a 0.1 m step
+// limit and 18 degrees of slope. A kerb between the step limit and what the slope limit would pass over one
+// column (0.5 m x tan 18 = 0.16 m; 0.23 m on a diagonal) is no slope: the ground is flat on both sides.
+ExploreConfig vehicle() {
+  ExploreConfig c;
+  c.max_step_m = 0.1;
+  c.max_slope_deg = 18;
+  return c;
+}
+TEST(NavGraphVehicle, GarageRampJoinsLevels) { EXPECT_TRUE(levels_joined(3.2, 18.0, vehicle())); }   // 10 degrees
+TEST(NavGraphVehicle, SixteenDegreesJoinLevels) { EXPECT_TRUE(levels_joined(2.0, 7.0, vehicle())); }  // 15.9
+TEST(NavGraphVehicle, SteeperThanTheVehicleDoesNotJoinLevels) { EXPECT_FALSE(levels_joined(2.0, 4.0, vehicle())); }  // 26.6
+TEST(NavGraphVehicle, KerbBetweenStepAndSlopeLimitIsAStep) { EXPECT_FALSE(levels_joined(0.15, 0, vehicle())); }
+TEST(NavGraphVehicle, LowStepJoinsLevels) { EXPECT_TRUE(levels_joined(0.07, 0, vehicle())); }
 
 TEST(OpenPathTsp, NearOptimalAgainstBruteForce) {
   std::mt19937_64 rng(3);
