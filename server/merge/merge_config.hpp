@@ -93,10 +93,12 @@ struct MergeConfig {
   double max_history_contradiction_share = 0.2;
   // Free-space consistency (mui-tare, free_space_check.hpp): both segments' scans overlaid through T; a
   // transform whose overlaid points fall into space the other agent saw empty in more than this share
+  // (measured: true overlaps 2-5 % in the garage and on campus-patch, 10 % for a rebooted agent in the
+  // loop corridor; garage aliases 17-92 %)
   // (of at least min_free_space_observed points that fell where the other one looked) is rejected as
   // contradicted, at detection and again at the merge decision.
   FreeSpaceConfig free_space;
-  double max_free_space_violation_share = 0.10;
+  double max_free_space_violation_share = 0.15;
   int min_free_space_observed = 200;
 
   // --- Transform (ICP between the associated clouds, started from the descriptor yaw).

@@ -49,6 +49,8 @@ int main(int argc, char** argv) {
       if (name == "min_overlap_extent_m") field = &cfg.min_overlap_extent_m;
       if (name == "max_history_contradiction_share") field = &cfg.max_history_contradiction_share;
       if (name == "merge_icp_final_voxel_m") field = &cfg.merge_icp_final_voxel_m;
+      if (name == "max_free_space_violation_share") field = &cfg.max_free_space_violation_share;
+      if (name == "sequence_height_tolerance_m") field = &cfg.sequence_height_tolerance_m;
       if (name == "merge_icp_max_keyframes") ifield = &cfg.merge_icp_max_keyframes;
       if (name == "icp_max_keyframes") ifield = &cfg.icp_max_keyframes;
       if (name == "min_contradictions") ifield = &cfg.min_contradictions;
