@@ -12,14 +12,6 @@ constexpr uint32_t kIndexBits = [] {
   while ((size_t{1} << b) < config::kVoxelIndexSlots) ++b;
   return b;
 }();
-static_assert(VoxelDownsampler::kLevelsPerDoubling == 8, "the step tables below are eighth octaves");
-
-// 2^(i/8) and 2^(-i/8), i = 0..7, as the nearest floats: the leaf of level k is
-// base x kStep[k % 8] x 2^(k / 8) (the power of two is exact), on host and MCU alike.
-constexpr float kStep[8] = {1.0f,          1.09050773f, 1.18920712f, 1.29683955f,
-                            1.41421356f,   1.54221083f, 1.68179283f, 1.83400809f};
-constexpr float kInvStep[8] = {1.0f,         0.917004043f, 0.840896415f, 0.771105413f,
-                               0.707106781f, 0.648419777f, 0.594603558f, 0.545253866f};
 
 // The grid cell of v = p / leaf: floor(v) computed as trunc(v + 1024) - 1024, exact for the integer
 // part since v + 1024 > 0 within the key range. The float add rounds to 2^-13 of a cell, so a point
@@ -34,11 +26,12 @@ inline uint32_t pack(int32_t ix, int32_t iy, int32_t iz) {
          static_cast<uint32_t>(iz + kZBias);
 }
 
-inline float pow2(int e) {  // 2^e for |e| <= 10, exact, no libm
-  float p = 1.0f;
-  for (; e > 0; --e) p *= 2.0f;
-  for (; e < 0; ++e) p *= 0.5f;
-  return p;
+inline uint32_t parent(uint32_t key) {
+  // Arithmetic shift of each signed coordinate (floor division by 2), then repack.
+  const int32_t ix = static_cast<int32_t>(key >> 21) - kXyBias;
+  const int32_t iy = static_cast<int32_t>((key >> 10) & 0x7FFu) - kXyBias;
+  const int32_t iz = static_cast<int32_t>(key & 0x3FFu) - kZBias;
+  return pack(ix >> 1, iy >> 1, iz >> 1);
 }
 
 inline float fmax_abs(float a, float b) {
@@ -67,37 +60,21 @@ Status VoxelDownsampler::configure(const ScanFilterConfig& cfg) {
     return Status::kInvalidArgument;
   cfg_ = cfg;
   leaf_m_ = cfg.leaf_size_m;
-  inv_base_ = inv;
+  inv_leaf_ = inv;
   min_r2_ = cfg.min_range_m * cfg.min_range_m;
   max_r2_ = cfg.max_range_m * cfg.max_range_m;
   const float sx = fmax_abs(cfg.self_box_min.x, cfg.self_box_max.x), sy = fmax_abs(cfg.self_box_min.y, cfg.self_box_max.y),
               sz = fmax_abs(cfg.self_box_min.z, cfg.self_box_max.z);
   self_r2_ = sx * sx + sy * sy + sz * sz;
   budget_ = cfg.point_budget;
-  scan_points_ = 0;
-  scan_level_ = 0;
-  previous_level_ = 0;
   begin_scan();
   return Status::kOk;
 }
 
 void VoxelDownsampler::begin_scan() {
-  // A scan that ended under 3/4 of its budget after coarsening (the scene got sparser) starts the
-  // next one an octave lower still, so the start level comes back down within two scans.
-  if (scan_points_ > 0)
-    previous_level_ = scan_level_ > 0 && count_ < budget_ - budget_ / 4
-                          ? static_cast<uint8_t>(scan_level_ > kLevelsPerDoubling ? scan_level_ - kLevelsPerDoubling : 0)
-                          : scan_level_;
-  scan_points_ = 0;
   level_ = 0;
-  inv_leaf_ = inv_base_;
-  offset_bound_m_ = leaf_m_;
   count_ = 0;
   clear_index();
-}
-
-float VoxelDownsampler::leaf_size_m() const {
-  return leaf_m_ * kStep[level_ % kLevelsPerDoubling] * pow2(level_ / kLevelsPerDoubling);
 }
 
 void VoxelDownsampler::clear_index() {
@@ -138,11 +115,9 @@ inline __attribute__((always_inline)) VoxelDownsampler::Insert VoxelDownsampler:
   return Insert::kDone;
 }
 
-void VoxelDownsampler::rebin_to(uint8_t level) {
-  level_ = level;
-  inv_leaf_ = inv_base_ * kInvStep[level % kLevelsPerDoubling] * pow2(-(level / kLevelsPerDoubling));
-  offset_bound_m_ += leaf_size_m();
-  const float inv = inv_leaf_;
+bool VoxelDownsampler::coarsen() {
+  if (level_ >= config::kMaxCoarsenLevels) return false;
+  ++level_;
   clear_index();
   // Merge in first-seen order, compacting in place: the write position never passes the read one.
   const size_t old_count = count_;
@@ -150,8 +125,7 @@ void VoxelDownsampler::rebin_to(uint8_t level) {
   constexpr uint32_t kMask = config::kVoxelIndexSlots - 1;
   for (size_t i = 0; i < old_count; ++i) {
     const Voxel src = voxels_[i];
-    const float inv_n = 1.0f / static_cast<float>(src.n);  // the centroid exactly as centroid() has it
-    const uint32_t key = pack(cell_of(src.sx * inv_n * inv), cell_of(src.sy * inv_n * inv), cell_of(src.sz * inv_n * inv));
+    const uint32_t key = parent(src.key);
     uint32_t s = slot_of(key);
     bool merged = false;
     for (;;) {
@@ -174,31 +148,14 @@ void VoxelDownsampler::rebin_to(uint8_t level) {
     dst.key = key;
     index_[s] = static_cast<uint16_t>(++count_);
   }
-}
-
-bool VoxelDownsampler::coarsen(ScanCounters& c) {
-  if (level_ >= kMaxLevel) return false;
-  // The first coarsening of a scan goes straight to kStartMargin levels below the previous scan's
-  // final level (consecutive scans see nearly the same scene), later ones one level at a time.
-  uint8_t target = static_cast<uint8_t>(level_ + 1);
-  if (carry_start_level_ && level_ == 0 && previous_level_ > kStartMargin + 1) target = static_cast<uint8_t>(previous_level_ - kStartMargin);
-  rebin_to(target);
-  ++c.coarsenings;
-  // A pass that freed less than a sixteenth of the budget (sparse voxels barely merge at x1.09) is
-  // followed by the next level at once, so every coarsening buys room for many new voxels.
-  while (count_ > budget_ - budget_ / 16 && level_ < kMaxLevel) {
-    rebin_to(static_cast<uint8_t>(level_ + 1));
-    ++c.coarsenings;
-  }
   return true;
 }
 
 void VoxelDownsampler::add(const LidarPoint* points, size_t n, ScanCounters& c) {
   c.points_in += static_cast<uint32_t>(n);
   const Vec3f bmin = cfg_.self_box_min, bmax = cfg_.self_box_max;
-  const float min_r2 = min_r2_, max_r2 = max_r2_, self_r2 = self_r2_;
+  const float min_r2 = min_r2_, max_r2 = max_r2_, self_r2 = self_r2_, inv = inv_leaf_;
   const float min_z = cfg_.min_z_m, max_z = cfg_.max_z_m;
-  float inv = inv_leaf_;
   uint32_t accepted = 0;
   for (size_t i = 0; i < n; ++i) {
     const float x = points[i].x, y = points[i].y, z = points[i].z;
@@ -224,22 +181,21 @@ void VoxelDownsampler::add(const LidarPoint* points, size_t n, ScanCounters& c) 
       ++c.dropped_self_hit;
       continue;
     }
+    const int32_t fx = cell_of(x * inv), fy = cell_of(y * inv), fz = cell_of(z * inv);
     for (;;) {
-      const uint32_t key = pack(cell_of(x * inv), cell_of(y * inv), cell_of(z * inv));
+      const uint32_t key = pack(fx >> level_, fy >> level_, fz >> level_);
       if (accumulate(key, x, y, z) == Insert::kDone) {
         ++accepted;
         break;
       }
-      if (!coarsen(c)) {
+      if (!coarsen()) {
         ++c.dropped_budget;
         break;
       }
-      inv = inv_leaf_;
+      ++c.coarsenings;
     }
   }
   c.accepted += accepted;
-  scan_points_ += accepted;
-  if (scan_points_ > 0) scan_level_ = level_;
 }
 
 size_t VoxelDownsampler::centroids(Vec3f* out, size_t capacity) const {
