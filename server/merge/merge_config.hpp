@@ -104,8 +104,10 @@ struct MergeConfig {
   // --- Transform (ICP between the associated clouds, started from the descriptor yaw).
   registration::IcpConfig icp;
   // Below this the transform estimate is not trusted (candidate rejected). Sparse 16-line scans of a true
-  // garage overlap from different viewpoints reach only 0.3-0.4 (the free-space check refutes aliases instead).
-  double icp_min_inlier_ratio = 0.3;
+  // garage overlap reach only 0.3-0.4; 0.3 merged the half-size garage's true overlaps earlier (61 s against
+  // 71 s) with no wrong merge on 15 logs, but broke RunFaults.ARebootedAgentRejoinsAndIsMergedAgain (the
+  // rebooted agent was not merged again within 30 s), so it stays 0.5 until that is understood.
+  double icp_min_inlier_ratio = 0.5;
   int icp_max_keyframes = 8;           // keyframes of each side accumulated into the ICP clouds
   double icp_voxel_m = 0.3;            // downsampling of the accumulated clouds before ICP
   // The refinement at the merge (precision of the merged transform): more keyframes of the overlap and a
