@@ -110,12 +110,15 @@ INSTANTIATE_TEST_SUITE_P(Strategies, EveryStrategy,
 TEST(SimRun, SurvivesFrameLossAndAReboot) {
   RunOptions o = small_run("faults", server::Strategy::kMuiTare, 2, 40);
   o.faults.loss_probability = 0.1;
-  o.reboots.push_back({1, 4.0});  // early: the small world may be explored within 10 s
+  // Early: under 10 % loss most keyframes arrive partial (a chunk is 16 frames, no re-send), and on that
+  // thin map the explorer may declare completion at about 4 s (known, docs/faults.md); the reboot at
+  // 3 s is what this test is about.
+  o.reboots.push_back({1, 3.0});
   const RunOutcome out = run_simulation(o);
   for (const auto& p : out.problems) ADD_FAILURE() << p;
   const auto& r = out.report;
-  EXPECT_GT(r.sim_time_s, 4.0);
-  EXPECT_GT(r.extra["faults_injected"]["lost"].get<uint64_t>(), 50u);
+  EXPECT_GT(r.sim_time_s, 3.0);
+  EXPECT_GT(r.extra["faults_injected"]["lost"].get<uint64_t>(), 30u);
   EXPECT_EQ(r.firmware[1]["session"], 2);
   ASSERT_TRUE(r.explored_volume_m3 && r.explorable_volume_m3);
   EXPECT_GT(*r.explored_volume_m3, 0.3 * *r.explorable_volume_m3);
