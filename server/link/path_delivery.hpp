@@ -45,7 +45,6 @@ class PathDelivery {
 
   // The sequence number of the current path's latest copy (none before the first is sent).
   std::optional<uint32_t> current() const { return has_ && sent_ ? std::optional<uint32_t>(last_seq_) : std::nullopt; }
-  bool sent_before() const { return has_ && sent_; }
   bool acknowledged() const { return has_ && answered_; }
   // A path (new, or a re-send due() asked for) is waiting for the transport.
   bool waiting_to_go() const { return has_ && !answered_ && (!sent_ || resend_owed_); }

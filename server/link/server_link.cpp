@@ -42,7 +42,7 @@ void ServerLink::poll(TimeUs now) {
 }
 
 // Paths wait until the agent's previous transfer is done; only the newest one per agent is kept, and
-// it goes again while unacknowledged (PathDelivery: bounded re-sends, same sequence number).
+// it goes again while unacknowledged (PathDelivery: bounded re-sends, each copy its own sequence number).
 void ServerLink::send_due_paths(TimeUs now) {
   const double now_s = static_cast<double>(now) * 1e-6;
   for (auto& [agent, delivery] : delivery_) {

@@ -28,6 +28,15 @@ bool in_band(const Eigen::Vector3f& q, const FreeSpaceConfig& cfg) {
   return q.allFinite() && r2 <= cfg.max_range_m * cfg.max_range_m && q.z() >= cfg.min_height_m && q.z() <= cfg.max_height_m;
 }
 
+// A scan's points at the height of vertical structure and within range (sensor frame).
+std::vector<Eigen::Vector3f> band_of(const ScanRef& s, const FreeSpaceConfig& cfg) {
+  std::vector<Eigen::Vector3f> band;
+  for (const auto& q : *s.points_S) {
+    if (in_band(q, cfg)) band.push_back(q);
+  }
+  return band;
+}
+
 std::vector<ScanRef> strided(const std::vector<ScanRef>& scans, int max_scans) {
   if (max_scans <= 0 || scans.size() <= static_cast<size_t>(max_scans)) return scans;
   std::vector<ScanRef> out;
@@ -74,10 +83,7 @@ FreeSpaceResult check_free_space(const std::vector<ScanRef>& observer, const std
   // The observer's occupancy: hit voxels, and the voxels its rays crossed before (margin) the hit.
   std::vector<uint64_t> occupied, free;
   for (const auto& s : near) {
-    std::vector<Eigen::Vector3f> band;
-    for (const auto& q : *s.points_S) {
-      if (in_band(q, cfg)) band.push_back(q);
-    }
+    const std::vector<Eigen::Vector3f> band = band_of(s, cfg);
     const Eigen::Vector3d o = s.T_A_S->translation();
     for (const auto& q : band) {
       // Occupancy dilated by one voxel (face neighbours): a small error of T or drift of either odometry
@@ -109,11 +115,7 @@ FreeSpaceResult check_free_space(const std::vector<ScanRef>& observer, const std
   for (const auto& s : over) {
     if (s.T_A_S == nullptr || s.points_S == nullptr) continue;
     const Eigen::Isometry3d T_Aa_S = T_Aa_Ab * *s.T_A_S;
-    std::vector<Eigen::Vector3f> band;
-    for (const auto& q : *s.points_S) {
-      if (in_band(q, cfg)) band.push_back(q);
-    }
-    for (const auto& q : registration::voxel_downsample(band, cfg.voxel_m)) {
+    for (const auto& q : registration::voxel_downsample(band_of(s, cfg), cfg.voxel_m)) {
       uint64_t k = 0;
       if (!voxel_key(T_Aa_S * q.cast<double>(), inv, &k)) continue;
       if (contains(occupied, k)) {
