@@ -157,11 +157,23 @@ void WorldModel::insert_ground_point(int ix, int iy, const Eigen::Vector3f& p) {
   ++it->count;
 }
 
+bool WorldModel::blocks(const ZBin& b, float ground_z) const {
+  const float tol = static_cast<float>(config_.ground_tolerance_m);
+  const float clear = static_cast<float>(config_.clearance_m);
+  return b.z_max > ground_z + tol + 0.2f && b.z_min < ground_z + clear;
+}
+
+namespace {
+// Squared distance from (x, y) to an axis-aligned rectangle (0 inside).
+float rect_distance2(float x0, float x1, float y0, float y1, float x, float y) {
+  const float ex = std::max({x0 - x, 0.f, x - x1}), ey = std::max({y0 - y, 0.f, y - y1});
+  return ex * ex + ey * ey;
+}
+}  // namespace
+
 bool WorldModel::footprint_fits(float x, float y, float z) const {
   const float radius = static_cast<float>(config_.robot_radius_m);
   if (radius <= 0) return true;
-  const float tol = static_cast<float>(config_.ground_tolerance_m);
-  const float clear = static_cast<float>(config_.clearance_m);
   const double res = config_.column_size_m;
   int x0 = 0, x1 = 0, y0 = 0, y1 = 0;
   if (!grid_index(x - radius, res, &x0) || !grid_index(x + radius, res, &x1) || !grid_index(y - radius, res, &y0) ||
@@ -172,9 +184,8 @@ bool WorldModel::footprint_fits(float x, float y, float z) const {
       const Column* c = column(ix, iy);
       if (c == nullptr) continue;
       for (const ZBin& b : c->bins) {
-        if (!(b.z_max > z + tol + 0.2f && b.z_min < z + clear)) continue;
-        const float ex = std::max({b.x_min - x, 0.f, x - b.x_max}), ey = std::max({b.y_min - y, 0.f, y - b.y_max});
-        if (ex * ex + ey * ey < radius * radius) return false;
+        if (!blocks(b, z)) continue;
+        if (rect_distance2(b.x_min, b.x_max, b.y_min, b.y_max, x, y) < radius * radius) return false;
       }
     }
   }
@@ -190,8 +201,6 @@ void WorldModel::place_footprint(int ix, int iy, GroundLevel& g) const {
   g.fits = true;
   const float radius = static_cast<float>(config_.robot_radius_m);
   if (radius <= 0) return;
-  const float tol = static_cast<float>(config_.ground_tolerance_m);
-  const float clear = static_cast<float>(config_.clearance_m);
   const double res = config_.column_size_m;
   const float cx = static_cast<float>((ix + 0.5) * res), cy = static_cast<float>((iy + 0.5) * res);
   struct Rect {
@@ -205,7 +214,7 @@ void WorldModel::place_footprint(int ix, int iy, GroundLevel& g) const {
       const Column* nb = column(ix + dx, iy + dy);
       if (nb == nullptr) continue;
       for (const ZBin& b : nb->bins) {
-        if (b.z_max > g.z + tol + 0.2f && b.z_min < g.z + clear && n < static_cast<int>(obstacles.size()))
+        if (blocks(b, g.z) && n < static_cast<int>(obstacles.size()))
           obstacles[n++] = Rect{b.x_min, b.x_max, b.y_min, b.y_max};
       }
     }
@@ -213,9 +222,7 @@ void WorldModel::place_footprint(int ix, int iy, GroundLevel& g) const {
   auto clearance2 = [&](float x, float y) {
     float best = 1e30f;
     for (int i = 0; i < n; ++i) {
-      const float ex = std::max({obstacles[i].x0 - x, 0.f, x - obstacles[i].x1});
-      const float ey = std::max({obstacles[i].y0 - y, 0.f, y - obstacles[i].y1});
-      best = std::min(best, ex * ex + ey * ey);
+      best = std::min(best, rect_distance2(obstacles[i].x0, obstacles[i].x1, obstacles[i].y0, obstacles[i].y1, x, y));
     }
     return best;
   };
@@ -318,7 +325,6 @@ bool WorldModel::observed_near(const Column* c, float z, float below, float abov
 }
 
 void WorldModel::recompute_flags(int ix, int iy, Column& c) {
-  const float tol = static_cast<float>(config_.ground_tolerance_m);
   const float clear = static_cast<float>(config_.clearance_m);
   const double res = config_.column_size_m;
   // A frontier looks into kFrontierDepthM (at least 2 columns) of never-observed ground: not a ring gap.
@@ -362,7 +368,7 @@ void WorldModel::recompute_flags(int ix, int iy, Column& c) {
         const Column* n = column(ix + dx, iy + dy);
         if (n == nullptr) continue;
         for (const ZBin& b : n->bins) {
-          if (b.z_max > g.z + tol + 0.2f && b.z_min < g.z + clear) {
+          if (blocks(b, g.z)) {
             near_obstacle = true;
             break;
           }

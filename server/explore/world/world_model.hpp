@@ -145,6 +145,9 @@ class WorldModel {
  private:
   void insert_ground_point(int ix, int iy, const Eigen::Vector3f& p);
   void place_footprint(int ix, int iy, GroundLevel& g) const;
+  // Whether a bin is an obstacle for a robot on ground at ground_z: it reaches above a step and starts
+  // below the clearance (the band the footprint and the obstacle flag look at).
+  bool blocks(const ZBin& b, float ground_z) const;
   void insert_surface_point(const Eigen::Vector3f& p, float range, float scan_ground_z);
   // A voxel's contribution to its cell's counts, to apply a change to it as the difference.
   void count_voxel(const SurfaceVoxel& v, int sign);
