@@ -111,6 +111,14 @@ size_t describe_frame(const can::Frame& f, char* out, size_t cap) {
       }
       break;
     }
+    case MsgType::kKeyframeAck: {
+      KeyframeAck m;
+      if ((s = decode(f, m)) == Status::kOk)
+        return append(out, cap, n, " session=%u keyframe=%lu window=%u done=0x%02x", static_cast<unsigned>(m.session),
+                      static_cast<unsigned long>(m.keyframe_id), static_cast<unsigned>(m.window),
+                      static_cast<unsigned>(m.done));
+      break;
+    }
     case MsgType::kControlCommand: {
       ControlCommand m;
       if ((s = decode(f, m)) == Status::kOk)

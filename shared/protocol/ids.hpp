@@ -51,6 +51,7 @@ enum class MsgType : uint8_t {
   kHeartbeat = 0x10,        // agent -> server, ~1 Hz
   kOdometryPose = 0x11,     // agent -> server, pose of the agent in its own frame A_i
   kAck = 0x12,              // any -> any, acknowledgement or error report
+  kKeyframeAck = 0x13,      // server -> agent, which chunks of a keyframe it needs no more
   kControlCommand = 0x20,   // server -> agent (or broadcast): start/stop/e-stop/return-home
   kVelocityCommand = 0x30,  // agent -> its drive
   kWheelOdometry = 0x31,    // drive -> its agent

@@ -156,6 +156,26 @@ Status decode(const can::Frame& f, Ack& out) {
   return Status::kOk;
 }
 
+// --- KeyframeAck ---
+can::Frame encode(const KeyframeAck& m, NodeId src, NodeId dst) {
+  Bits b;
+  b.put(0, 16, m.session);
+  b.put(16, 32, m.keyframe_id);
+  b.put(48, 8, m.done);
+  b.put(56, 5, m.window);
+  return frame_of<KeyframeAck>(b, src, dst);
+}
+Status decode(const can::Frame& f, KeyframeAck& out) {
+  Bits b;
+  if (Status s = check<KeyframeAck>(f, b); s != Status::kOk) return s;
+  if (b.get(61, 3) != 0 || b.get(0, 16) == 0) return Status::kMalformed;
+  out.session = static_cast<uint16_t>(b.get(0, 16));
+  out.keyframe_id = static_cast<uint32_t>(b.get(16, 32));
+  out.done = static_cast<uint8_t>(b.get(48, 8));
+  out.window = static_cast<uint8_t>(b.get(56, 5));
+  return Status::kOk;
+}
+
 // --- ControlCommand ---
 can::Frame encode(const ControlCommand& m, NodeId src, NodeId dst) {
   Bits b;
@@ -278,6 +298,7 @@ const char* message_name(MsgType type) {
     case MsgType::kHeartbeat: return "Heartbeat";
     case MsgType::kOdometryPose: return "OdometryPose";
     case MsgType::kAck: return "Ack";
+    case MsgType::kKeyframeAck: return "KeyframeAck";
     case MsgType::kControlCommand: return "ControlCommand";
     case MsgType::kVelocityCommand: return "VelocityCommand";
     case MsgType::kWheelOdometry: return "WheelOdometry";

@@ -110,6 +110,29 @@ struct Ack {
 };
 
 // ------------------------------------------------------------------------------------------------
+// KeyframeAck, server -> agent (session 5): which chunks of one keyframe the server needs no more, so
+// the agent re-sends only the missing ones (docs/faults.md). The server sends one after every keyframe
+// chunk it receives (duplicates and late ones included), for the 8-chunk window that chunk is in; a
+// bit stays set once set (the server holds that chunk, or it already delivered the keyframe and wants
+// nothing more of it). Cumulative, so a lost KeyframeAck is repaired by the next one.
+//   bits  0..15  session      the agent session the keyframe belongs to (nonzero)
+//   bits 16..47  keyframe_id  uint32, as in the chunk header
+//   bits 48..55  done         bit i set: chunk 8 * window + i is not needed (held, or keyframe delivered)
+//   bits 56..60  window       0..31: chunks 8 * window .. 8 * window + 7 (256 chunks at most)
+//   bits 61..63  reserved, 0 (else kMalformed)
+struct KeyframeAck {
+  static constexpr MsgType kType = MsgType::kKeyframeAck;
+  static constexpr uint8_t kVersion = 1;
+  static constexpr Priority kPriority = Priority::kStatus;
+  uint16_t session = 0;
+  uint32_t keyframe_id = 0;
+  uint8_t done = 0;    // bitmap over the window's 8 chunks
+  uint8_t window = 0;  // 0..kKeyframeAckWindows-1
+};
+inline constexpr unsigned kKeyframeAckWindowChunks = 8;
+inline constexpr unsigned kKeyframeAckWindows = 32;
+
+// ------------------------------------------------------------------------------------------------
 // ControlCommand, server -> agent (or kBroadcast). The agent answers with an Ack carrying seq.
 //   byte 0      command   Command
 //   byte 1      reserved  0
@@ -239,6 +262,7 @@ inline constexpr int32_t kAttitudePitchCodeMax = 15708;  // (pi / 2) / 1e-4
 can::Frame encode(const Heartbeat& m, NodeId src, NodeId dst);
 can::Frame encode(const OdometryPose& m, NodeId src, NodeId dst);
 can::Frame encode(const Ack& m, NodeId src, NodeId dst);
+can::Frame encode(const KeyframeAck& m, NodeId src, NodeId dst);
 can::Frame encode(const ControlCommand& m, NodeId src, NodeId dst);
 can::Frame encode(const VelocityCommand& m, NodeId src, NodeId dst);
 can::Frame encode(const WheelOdometry& m, NodeId src, NodeId dst);
@@ -248,6 +272,7 @@ can::Frame encode(const Attitude& m, NodeId src, NodeId dst);
 Status decode(const can::Frame& f, Heartbeat& out);
 Status decode(const can::Frame& f, OdometryPose& out);
 Status decode(const can::Frame& f, Ack& out);
+Status decode(const can::Frame& f, KeyframeAck& out);
 Status decode(const can::Frame& f, ControlCommand& out);
 Status decode(const can::Frame& f, VelocityCommand& out);
 Status decode(const can::Frame& f, WheelOdometry& out);

@@ -45,6 +45,7 @@ std::vector<fuzz::Bytes> fuzz::seeds() {
   add(encode(WheelOdometry{0.5f, 0.1f, 3, 4, 1}, 0x41, 1));
   add(encode(DriveStatus{DriveState::kRunning, 0, 1, 24000}, 0x41, 1));
   add(encode(Attitude{0.05f, -0.1f, 0.2f, 1234}, 0x41, 1));
+  add(encode(KeyframeAck{7, 42, 0x5F, 1}, 0, 1));
   return out;
 }
 
@@ -64,6 +65,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   round_trip<WheelOdometry>(f);
   round_trip<DriveStatus>(f);
   round_trip<Attitude>(f);
+  round_trip<KeyframeAck>(f);
   char text[128];
   std::memset(text, 'X', sizeof text);
   const size_t len = describe_frame(f, text, 100);

@@ -63,6 +63,14 @@ int main() {
     std::printf(" acked_type=%u code=%u seq=%u detail=%u\n", unsigned(ad.acked_type), unsigned(ad.code),
                 unsigned(ad.seq), unsigned(ad.detail));
 
+    KeyframeAck ka{static_cast<uint16_t>(1 + rng() % 65535), static_cast<uint32_t>(rng()), static_cast<uint8_t>(rng()),
+                   static_cast<uint8_t>(rng() % kKeyframeAckWindows)};
+    f = encode(ka, kServerNode, kAgent);
+    KeyframeAck kad = decoded<KeyframeAck>(f);
+    head(f);
+    std::printf(" session=%u keyframe_id=%u done=%u window=%u\n", unsigned(kad.session), unsigned(kad.keyframe_id),
+                unsigned(kad.done), unsigned(kad.window));
+
     ControlCommand c{static_cast<Command>(1 + rng() % 5), static_cast<uint16_t>(rng()), static_cast<uint16_t>(rng())};
     f = c.command == Command::kEmergencyStop ? encode(c, kServerNode, kBroadcast) : encode(c, kServerNode, kAgent);
     ControlCommand cd = decoded<ControlCommand>(f);

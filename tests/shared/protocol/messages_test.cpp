@@ -242,8 +242,8 @@ TEST(Messages, DecodeNeverCrashesOnRandomFrames) {
     const MsgType types[] = {MsgType::kHeartbeat, MsgType::kOdometryPose, MsgType::kAck,
                              MsgType::kControlCommand, MsgType::kVelocityCommand, MsgType::kWheelOdometry,
                              MsgType::kDriveStatus, MsgType::kAttitude, MsgType::kIsoTpPhysical,
-                             static_cast<MsgType>(rng())};
-    f.can_id = make_id(static_cast<Priority>(rng() % 8), static_cast<uint8_t>(rng() % 4), types[rng() % 10],
+                             MsgType::kKeyframeAck, static_cast<MsgType>(rng())};
+    f.can_id = make_id(static_cast<Priority>(rng() % 8), static_cast<uint8_t>(rng() % 4), types[rng() % 11],
                        static_cast<NodeId>(rng()), static_cast<NodeId>(rng())) |
                CAN_EFF_FLAG;
     f.len = (rng() % 4 == 0) ? static_cast<uint8_t>(rng() % 65) : 8;
@@ -256,7 +256,9 @@ TEST(Messages, DecodeNeverCrashesOnRandomFrames) {
     WheelOdometry g;
     DriveStatus h;
     Attitude att;
+    KeyframeAck ka;
     ok += decode(f, att) == Status::kOk;
+    ok += decode(f, ka) == Status::kOk;
     ok += decode(f, a) == Status::kOk;
     ok += decode(f, b) == Status::kOk;
     ok += decode(f, c) == Status::kOk;
@@ -360,6 +362,36 @@ TEST(Messages, AttitudeRejectsMalformedFrames) {
   put16(2, 32767);
   describe_frame(f, text, sizeof text);
   EXPECT_STREQ(text, "Attitude 65->1 malformed (malformed)");
+}
+
+// KeyframeAck (session 5): the server's per-keyframe chunk bitmap. Every field round-trips exactly,
+// reserved bits and session 0 are malformed, and describe names it.
+TEST(Messages, KeyframeAckRoundTripAndChecks) {
+  const KeyframeAck a{0xBEEF, 0xFEDCBA98u, 0xA5, 31};
+  can::Frame f = encode(a, kServerNode, 3);
+  EXPECT_EQ(can::raw_id(f), 0x0D130300u);  // priority 3, version 1, type 0x13, 0 -> 3
+  KeyframeAck d;
+  ASSERT_EQ(decode(f, d), Status::kOk);
+  EXPECT_EQ(d.session, 0xBEEF);
+  EXPECT_EQ(d.keyframe_id, 0xFEDCBA98u);
+  EXPECT_EQ(d.done, 0xA5);
+  EXPECT_EQ(d.window, 31);
+  char text[128];
+  describe_frame(f, text, sizeof text);
+  EXPECT_STREQ(text, "KeyframeAck 0->3 session=48879 keyframe=4275878552 window=31 done=0xa5");
+  can::Frame reserved = f;
+  reserved.data[7] |= 0x20;  // bit 61
+  EXPECT_EQ(decode(reserved, d), Status::kMalformed);
+  can::Frame no_session = encode(KeyframeAck{0, 1, 1, 0}, kServerNode, 3);
+  EXPECT_EQ(decode(no_session, d), Status::kMalformed);
+  can::Frame short_frame = f;
+  short_frame.len = 7;
+  EXPECT_EQ(decode(short_frame, d), Status::kMalformed);
+  can::Frame other_version = f;
+  other_version.can_id = (other_version.can_id & ~(0x3u << 24)) | (2u << 24);
+  EXPECT_EQ(decode(other_version, d), Status::kBadVersion);
+  Ack ack;
+  EXPECT_EQ(decode(f, ack), Status::kUnsupported);
 }
 
 }  // namespace
