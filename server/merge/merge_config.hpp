@@ -80,7 +80,12 @@ struct MergeConfig {
   // rejected once it has min_contradictions and they outnumber the pairs found since detection by more
   // than max_contradiction_share (of both). A true overlap contradicts rarely (3 against 26 new pairs in
   // the synthetic overlap test); the planted aliased rooms 23 against 1.
-  double contradiction_radius_m = 1.5;
+  // 1.0 m (was 1.5): the descriptor itself stops matching a true co-located keyframe beyond about 1 m
+  // (20 rings over 30 m: a ring is 1.5 m wide). Measured on truth-co-located keyframe pairs of HIL and
+  // in-process campus-patch logs (session 5): Scan Context distance >= 0.5 in 6 of 425 pairs less than
+  // 1 m apart, in 40 of 99 pairs 1.0-1.5 m apart. At 1.5 m a true T's history (a few tenths of a metre
+  // off at the overlap, more farther away) was "contradicted" in 5 of 8 HIL runs.
+  double contradiction_radius_m = 1.0;
   // ... and whose descriptor distance is at least this (a clear mismatch; between match_distance and this
   // a keyframe is neither a pair nor a contradiction).
   double contradiction_distance = 0.50;
@@ -99,6 +104,13 @@ struct MergeConfig {
   // contradicted, at detection and again at the merge decision.
   FreeSpaceConfig free_space;
   double max_free_space_violation_share = 0.15;
+  // Degeneracy (mui-tare, at the merge): the final ICP's horizontal observability (transform_checks.hpp,
+  // smallest over largest eigenvalue of the xy information) must reach this, or the transform is not
+  // determined along one horizontal direction (a pillar grid, a strip between walls: the ICP aligns a
+  // shifted or turned copy as well) and the candidate is rejected (`unobservable`). Measured (session 5):
+  // 44 true candidates of 14 HIL logs and the half garage 0.43-0.96; a garage quarter-turn alias that
+  // merged (log g2s2, 89 m / 91 deg) 0.18, the strip alias 0.08.
+  double min_horizontal_observability = 0.3;
   int min_free_space_observed = 200;
 
   // --- Transform (ICP between the associated clouds, started from the descriptor yaw).

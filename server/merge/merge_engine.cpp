@@ -57,6 +57,7 @@ const char* to_string(RejectReason r) {
     case RejectReason::kNotConfirmed: return "not-confirmed";
     case RejectReason::kSegmentEnded: return "segment-ended";
     case RejectReason::kContradicted: return "contradicted";
+    case RejectReason::kUnobservable: return "unobservable";
   }
   return "unknown";
 }
@@ -91,6 +92,7 @@ struct Candidate {
   int distinctive = 0;     // pairs that passed the uniqueness test (MergeConfig::ambiguity_margin)
   int contradictions = 0;  // predicted overlaps (through T) whose descriptors did not match
   int detected_L = 0;      // L at detection: pairs found later are confirmations of T
+  int history_agree = -1, history_disagree = -1;  // the latest history check (check_history), -1 before
   Eigen::Isometry3d T_Aa_Ab = Eigen::Isometry3d::Identity();
   CandidateState state = CandidateState::kDetected;
   RejectReason reason = RejectReason::kNone;
@@ -129,7 +131,8 @@ bool verified_rejection(RejectReason r) {
     case RejectReason::kLowGain:
     case RejectReason::kContradicted:
     case RejectReason::kNotConfirmed:
-    case RejectReason::kInconsistentCycle: return true;
+    case RejectReason::kInconsistentCycle:
+    case RejectReason::kUnobservable: return true;
     case RejectReason::kNone:
     case RejectReason::kIcpFailed:
     case RejectReason::kTimeout:
@@ -439,8 +442,10 @@ struct MergeEngine::Impl {
            c.free_space.violation_share() > cfg.max_free_space_violation_share;
   }
 
-  bool history_contradicts(const Candidate& c) const {
+  bool history_contradicts(Candidate& c) const {
     const HistoryCheck h = check_history(c);
+    c.history_agree = h.agree;
+    c.history_disagree = h.disagree;
     return h.disagree >= cfg.min_contradictions && h.disagree > cfg.max_history_contradiction_share * (h.disagree + h.agree);
   }
 
@@ -837,6 +842,12 @@ struct MergeEngine::Impl {
         c.T_Aa_Ab = trial.T_Aa_Ab;
         c.icp = trial.icp;
       }
+      // A transform the final ICP cannot pin down horizontally is as good as a shifted copy of itself.
+      if (cfg.strategy == MergeStrategy::kMuiTare &&
+          horizontal_observability(c.icp.information) < cfg.min_horizontal_observability) {
+        reject(c, RejectReason::kUnobservable);
+        return;
+      }
     }
     const bool redundant = graph.same_submap(c.a, c.b);
     graph.add_edge(GraphEdge{c.a, c.b, c.T_Aa_Ab});
@@ -945,6 +956,8 @@ std::vector<CandidateView> MergeEngine::candidates() const {
     v.verify_time_s = c.verify_time_s;
     v.distinctive_pairs = c.distinctive;
     v.contradictions = c.contradictions;
+    v.history_agree = c.history_agree;
+    v.history_disagree = c.history_disagree;
     v.icp_converged = c.icp.converged;
     v.icp_inlier_ratio = c.icp.inlier_ratio;
     v.icp_fitness = c.icp.fitness;

@@ -83,6 +83,7 @@ enum class RejectReason : uint8_t {
   kNotConfirmed,       // trust: repetition found no consistent match
   kSegmentEnded,       // a member rebooted (its session ended) before the merge
   kContradicted,       // mui-tare: where T predicts an overlap, most keyframes did not match
+  kUnobservable,       // mui-tare: the final ICP leaves a horizontal direction free (degenerate geometry)
 };
 const char* to_string(RejectReason r);
 
@@ -131,6 +132,9 @@ struct CandidateView {
   double verify_time_s = 0;
   int distinctive_pairs = 0;  // pairs that passed the uniqueness test when found (mui-tare)
   int contradictions = 0;     // negative evidence (mui-tare)
+  // The history check at the latest merge decision (mui-tare): co-located keyframes outside the overlap
+  // that matched / clearly did not; -1 before any decision.
+  int history_agree = -1, history_disagree = -1;
   // The latest ICP of the connection (at detection, or the final one at the merge).
   bool icp_converged = false;
   double icp_inlier_ratio = 0;

@@ -50,6 +50,7 @@ int main(int argc, char** argv) {
       if (name == "max_history_contradiction_share") field = &cfg.max_history_contradiction_share;
       if (name == "merge_icp_final_voxel_m") field = &cfg.merge_icp_final_voxel_m;
       if (name == "max_free_space_violation_share") field = &cfg.max_free_space_violation_share;
+      if (name == "min_horizontal_observability") field = &cfg.min_horizontal_observability;
       if (name == "sequence_height_tolerance_m") field = &cfg.sequence_height_tolerance_m;
       if (name == "merge_icp_max_keyframes") ifield = &cfg.merge_icp_max_keyframes;
       if (name == "icp_max_keyframes") ifield = &cfg.icp_max_keyframes;
@@ -136,7 +137,7 @@ int main(int argc, char** argv) {
                                 {"verify_distance_m", c.verify_distance_m}, {"verify_time_s", c.verify_time_s},
                                 {"distinctive_pairs", c.distinctive_pairs}, {"contradictions", c.contradictions}, {"icp_converged", c.icp_converged}, {"icp_inlier_ratio", c.icp_inlier_ratio},
                                 {"icp_fitness", c.icp_fitness}, {"icp_horizontal_observability", c.icp_horizontal_observability},
-                                {"tilt_deg", c.tilt_deg}, {"fs_observed", c.free_space_observed}, {"fs_violations", c.free_space_violations}, {"pair_height_spread_m", c.pair_height_spread_m}, {"T_Aa_Ab", mat(c.T_Aa_Ab)}});
+                                {"tilt_deg", c.tilt_deg}, {"fs_observed", c.free_space_observed}, {"fs_violations", c.free_space_violations}, {"history_agree", c.history_agree}, {"history_disagree", c.history_disagree}, {"pair_height_spread_m", c.pair_height_spread_m}, {"T_Aa_Ab", mat(c.T_Aa_Ab)}});
     if (truth) {
       const auto ta = truth->T_W_A.find(c.a.agent);
       const auto tb = truth->T_W_A.find(c.b.agent);

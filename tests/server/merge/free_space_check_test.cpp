@@ -10,6 +10,8 @@
 #include <random>
 
 #include "server/merge/free_space_check.hpp"
+#include "server/merge/merge_config.hpp"
+#include "server/registration/icp.hpp"
 #include "server/merge/sequence_matching.hpp"
 #include "server/merge/transform_checks.hpp"
 #include "tests/server/merge/synthetic_world.hpp"
@@ -125,6 +127,34 @@ TEST(TransformChecks, TiltObservabilityAndHeightSpread) {
 
   EXPECT_EQ(height_spread_m({}), 0.0);
   EXPECT_NEAR(height_spread_m({planar(0, 0, 0, 0.1), planar(5, 0, 0, 0.0), planar(9, 0, 0, 3.3)}), 3.2, 1e-9);
+}
+
+// The figure behind MergeConfig::min_horizontal_observability: ICP between two scans of a straight
+// corridor (two parallel walls, no end in range) leaves the direction along it free; in a room with
+// clutter every horizontal direction is held. The gate (0.3) lies between the two.
+TEST(TransformChecks, ObservabilityOfACorridorAlignmentIsBelowTheGateAndOfARoomAbove) {
+  test::Lidar lidar;
+  lidar.azimuth_steps = 360;
+  std::mt19937 rng(7);
+  auto observability = [&](const test::World& w, const Eigen::Isometry3d& T_W_target, const Eigen::Isometry3d& T_W_source) {
+    const auto target = test::scan(w, T_W_target, lidar, rng);
+    const auto source = test::scan(w, T_W_source, lidar, rng);
+    registration::IcpConfig icp;
+    const auto r = registration::align_point_to_plane(source, target, T_W_target.inverse() * T_W_source, icp);
+    EXPECT_TRUE(r.converged);
+    return horizontal_observability(r.information);
+  };
+  test::World corridor;
+  corridor.add(-200, -2.2, 200, -2.0, 3.0);
+  corridor.add(-200, 2.0, 200, 2.2, 3.0);
+  const double o_corridor = observability(corridor, planar(0, 0, 0, 0.5), planar(1.0, 0.3, 0.05, 0.5));
+  test::World room;
+  room.add_room(0, 0, 20, 15);
+  room.add_clutter(0.5, 0.5, 19.5, 14.5, 25, 3, {Eigen::Vector4d(2, 5, 18, 9)});
+  const double o_room = observability(room, planar(5, 7, 0, 0.5), planar(6.0, 7.3, 0.05, 0.5));
+  const MergeConfig cfg;
+  EXPECT_LT(o_corridor, cfg.min_horizontal_observability) << o_corridor;
+  EXPECT_GT(o_room, cfg.min_horizontal_observability) << o_room;
 }
 
 // The sequence-level height rule: a sequence whose pairs agree in the plane but one of which implies a

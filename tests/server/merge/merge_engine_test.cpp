@@ -43,6 +43,24 @@ TEST(MergeEngineEndToEnd, MuiTareMergesATrueOverlapAccurately) {
   EXPECT_EQ(r.submaps[0].members.size(), 2u);
 }
 
+// The degeneracy gate at the merge (MergeConfig::min_horizontal_observability) is wired: with a gate no
+// alignment can pass, the true overlap is rejected `unobservable` instead of merged (with the default it
+// merges, test above), and the rejection is a verdict (no re-detection merges it later).
+TEST(MergeEngineEndToEnd, MuiTareRejectsAnUnobservableTransformAtTheMerge) {
+  MergeConfig cfg;
+  cfg.min_horizontal_observability = 1.01;
+  const auto r = test::run(test::overlap_scenario(), cfg);
+  print(r, "mui-tare overlap, impossible observability gate");
+  EXPECT_FALSE(merged(r));
+  EXPECT_TRUE(std::any_of(r.events.begin(), r.events.end(), [](const MergeEvent& e) {
+    return e.kind == MergeEvent::Kind::kRejected && e.reason == RejectReason::kUnobservable;
+  }));
+  EXPECT_STREQ(to_string(RejectReason::kUnobservable), "unobservable");
+  // The baselines do not apply it.
+  cfg.strategy = MergeStrategy::kSmmr;
+  EXPECT_TRUE(merged(test::run(test::overlap_scenario(), cfg)));
+}
+
 TEST(MergeEngineEndToEnd, MuiTareRejectsThePlantedFalseOverlap) {
   MergeConfig cfg;
   const auto r = test::run(test::aliased_scenario(), cfg);
