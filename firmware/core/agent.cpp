@@ -55,7 +55,8 @@ Status Agent::init(const AgentConfig& cfg, TimeUs now) {
       cfg.link.points_per_chunk > config::kPointsPerChunk ||
       static_cast<size_t>(cfg.link.points_per_chunk) * protocol::kMaxChunksPerKeyframe < config::kMaxKeyframePoints ||
       cfg.link.burst_bytes < protocol::keyframe_chunk_bytes(cfg.link.points_per_chunk) ||
-      cfg.link.heartbeat_period_us == 0 || cfg.link.isotp_n_bs_us < 1000 || !(cfg.keyframe.min_distance_m >= 0.0f) ||
+      cfg.link.heartbeat_period_us == 0 || cfg.link.isotp_n_bs_us < 1000 ||
+      (cfg.link.chunk_resend_rounds > 0 && cfg.link.chunk_ack_timeout_us < 1000) || !(cfg.keyframe.min_distance_m >= 0.0f) ||
       !(cfg.keyframe.min_rotation_rad >= 0.0f))
     return Status::kInvalidArgument;
   Status st = downsampler_.configure(cfg.scan);
@@ -66,6 +67,9 @@ Status Agent::init(const AgentConfig& cfg, TimeUs now) {
   cfg_.T_base_sensor.q = normalized(m.q);
   selector_.configure(cfg.keyframe);
   outbox_.configure(cfg.keyframe.max_age_us);
+  resend_ = ResendPolicy{};
+  resend_.ack_timeout_us = cfg.link.chunk_ack_timeout_us;
+  resend_.rounds = cfg.link.chunk_resend_rounds;
   bucket_.configure(cfg.link.bandwidth_bytes_per_s, cfg.link.burst_bytes, now);
 
   scheduler_.reset();
@@ -210,6 +214,7 @@ void Agent::run_link(TimeUs now) {
   if (inbox_.server_heard) last_server_rx_ = now;
   counters_.follower.paths_rejected_malformed += inbox_.bad_messages;
   for (const protocol::ControlCommand& cmd : inbox_.commands) handle_command(cmd, now);
+  handle_keyframe_acks();
   if (inbox_.path != nullptr) handle_path(*inbox_.path, now);
   if (now >= next_heartbeat_) {
     send_heartbeat(now);
@@ -252,6 +257,16 @@ void Agent::handle_command(const protocol::ControlCommand& cmd, TimeUs now) {
           // Idempotent: the server re-sends kStart while heartbeats say idle (its first one lost), and
           // a repeat changes nothing. (The first scan after boot is always a keyframe; if that one is
           // lost, the unplanned-keyframe timer in on_end_of_scan sends another.)
+          // A kStart while exploring comes from a server that has no keyframe of this session (it was
+          // restarted, or every keyframe was lost; Server::start_unheard_agents): the next scan is a
+          // keyframe, unplanned keyframes resume until one of its paths is accepted, and its paths are
+          // taken although it numbers them from 1 again.
+          if (cmd.command == protocol::Command::kStart && mode_ == Mode::kExploring) {
+            selector_.force_next();
+            path_accepted_ = false;
+            follower_.forget_sequence();
+            ++counters_.keyframe.starts_while_exploring;
+          }
           mode_ = Mode::kExploring;
         }
         break;
@@ -380,20 +395,39 @@ void Agent::run_control(TimeUs now) {
   drive_.command(cmd.forward_mps, cmd.yaw_rate_rps);
 }
 
+// The server's word on which chunks it holds (KeyframeAck). The first one of this session switches
+// re-sending on: a server that never acknowledges (before session 5) gets every chunk once, as before.
+void Agent::handle_keyframe_acks() {
+  KeyframeCounters& k = counters_.keyframe;
+  k.acks_received += inbox_.keyframe_acks_dropped;
+  k.acks_ignored += inbox_.keyframe_acks_dropped;
+  for (const protocol::KeyframeAck& a : inbox_.keyframe_acks) {
+    ++k.acks_received;
+    if (a.session != cfg_.session) {
+      ++k.acks_ignored;  // for an earlier boot: its keyframe ids mean other keyframes
+      continue;
+    }
+    resend_.enabled = cfg_.link.chunk_resend_rounds > 0;
+    if (!outbox_.acknowledge(a.keyframe_id, a.window, a.done, k)) ++k.acks_ignored;
+  }
+}
+
 void Agent::run_keyframe(TimeUs now) {
   bucket_.refill(now);
   KeyframeCounters& k = counters_.keyframe;
-  KeyframeRecord* kf = outbox_.front(now, k);
-  if (kf != nullptr && link_.chunk_slot_free()) {
-    const size_t bytes = ServerLink::chunk_bytes(*kf, kf->next_chunk);
+  outbox_.expire(now, resend_, k);
+  const ChunkPick pick = link_.chunk_slot_free() ? outbox_.pick(now, resend_) : ChunkPick{};
+  if (pick) {
+    const size_t bytes = ServerLink::chunk_bytes(*pick.kf, pick.index);
     if (bucket_.try_take(static_cast<uint32_t>(bytes))) {
-      const Result<size_t> sent = link_.send_keyframe_chunk(*kf, kf->next_chunk, now);
+      const Result<size_t> sent = link_.send_keyframe_chunk(*pick.kf, pick.index, now);
       if (sent.ok()) {
         k.bytes_sent += static_cast<uint32_t>(*sent);
-        outbox_.chunk_sent(k);
+        outbox_.chunk_sent(pick, now, k);
       } else {
-        outbox_.chunk_failed(k);
+        outbox_.chunk_failed(pick, k);
       }
+      outbox_.expire(now, resend_, k);  // a keyframe done with its first pass leaves now if nothing is re-sent
     } else {
       ++k.waits_for_tokens;
     }

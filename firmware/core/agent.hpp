@@ -4,7 +4,8 @@
 // Data flow (frames: S sensor, B base, A agent odometry frame A_i):
 //   on_scan_chunk(points in S) ─► VoxelDownsampler (crop, self-hit, voxel centroids, point budget)
 //   on_end_of_scan ─► KeyframeSelector (distance / rotation since the last keyframe, pose T_A_B from
-//                     on_odometry) ─► quantize (int16 cm) ─► KeyframeOutbox (bounded, stale dropping)
+//                     on_odometry) ─► quantize (int16 cm) ─► KeyframeOutbox (bounded, stale dropping, kept until
+//                     the server acknowledges every chunk: missing ones re-sent, bounded)
 //   keyframe task ─► TokenBucket (bandwidth budget) ─► ServerLink: keyframe chunks over ISO-TP to node 0
 //   link task     ◄─ ServerLink: paths (ISO-TP), control commands (e-stop / release), server liveness;
 //                 ─► heartbeat and OdometryPose at fixed rates
@@ -116,6 +117,7 @@ class Agent {
   void run_keyframe(TimeUs now);
   void handle_command(const protocol::ControlCommand& cmd, TimeUs now);
   void handle_path(const protocol::Path& path, TimeUs now);
+  void handle_keyframe_acks();
   void send_heartbeat(TimeUs now);
   enum class Mode : uint8_t { kIdle, kExploring, kStopped };
 
@@ -160,6 +162,7 @@ class Agent {
   VoxelDownsampler downsampler_;
   KeyframeSelector selector_;
   KeyframeOutbox outbox_;
+  ResendPolicy resend_;  // enabled by the first KeyframeAck of this session
   TokenBucket bucket_;
   PathFollower follower_;
   ServerLink link_;

@@ -40,14 +40,24 @@ struct LinkConfig {
   TimeUs pose_period_us = 100'000;          // 10 Hz OdometryPose to the server (0 = never)
   bool can_fd = true;                       // CAN FD frames (64 B) or classic (8 B)
   // ISO-TP N_Bs (wait for the server's flow control). The ISO default of 1 s stalls the keyframe
-  // stream for a second per lost flow-control frame; the server answers within a poll (a few ms).
-  uint32_t isotp_n_bs_us = 250'000;
+  // stream for a second per lost flow-control frame (or lost first frame); the server answers within
+  // a poll (a few ms; a HIL server's planning step rarely takes 100 ms). Since chunks are re-sent
+  // (session 5), a wait that gives up too early costs a re-send, and a long one costs the stream's
+  // time: at 10 % loss 19 % of chunks lose their first frame or flow control (docs/faults.md: 250 ms
+  // delivered 29 % of the points in 30 s, 100 ms 47 %).
+  uint32_t isotp_n_bs_us = 100'000;
   // Points per keyframe chunk (4..config::kPointsPerChunk: at most 256 chunks per keyframe). Each
   // chunk is one ISO-TP message, lost whole with any one of its frames: at 10 % frame loss a 160-point
   // chunk (16 frames + flow control) arrives 17 % of the time, a 40-point one (5 + 1) 53 %. But every
   // chunk waits for one flow-control round trip, so 26 small chunks per keyframe instead of 7 slow
   // the stream (keyframes pushed out of the queue, partial keyframes, fewer merges: docs/faults.md).
   uint16_t points_per_chunk = config::kPointsPerChunk;
+  // Chunk re-send (docs/faults.md), active once the server acknowledges chunks (KeyframeAck): a round
+  // re-sends every unacknowledged chunk of a keyframe this long after its last chunk went out (the
+  // server acknowledges within its step), at most chunk_resend_rounds rounds per keyframe (0 = never),
+  // and never past KeyframeConfig::max_age_us after the scan.
+  TimeUs chunk_ack_timeout_us = 100'000;
+  uint8_t chunk_resend_rounds = 6;
 };
 
 struct FollowerConfig {

@@ -36,6 +36,14 @@ struct KeyframeCounters {
   uint32_t chunks_dropped = 0;    // chunks of dropped keyframes never sent
   uint32_t bytes_sent = 0;        // keyframe message bytes handed to ISO-TP
   uint32_t waits_for_tokens = 0;  // link polls that found the bucket too empty for the next chunk
+  // Chunk acknowledgement and re-send (session 5, KeyframeOutbox).
+  uint32_t acks_received = 0;     // KeyframeAck messages for this agent
+  uint32_t acks_ignored = 0;      // of those: other session, keyframe not held, bits beyond its chunks
+  uint32_t chunks_acked = 0;      // chunks the server said it has (each counted once)
+  uint32_t chunks_resent = 0;     // chunks sent again because unacknowledged after the ack timeout
+  uint32_t keyframes_acked = 0;   // keyframes the server acknowledged whole
+  uint32_t keyframes_given_up = 0;// sent once but left with chunks unacknowledged (superseded, rounds or age spent)
+  uint32_t starts_while_exploring = 0; // kStart from a server with no keyframe of ours: a keyframe now
 };
 
 struct FollowerCounters {

@@ -42,10 +42,14 @@ void Server::step(TimeUs now) {
   for (const auto& ev : link_->take_agent_events()) {
     if (ev.kind == AgentEventKind::kJoined || ev.kind == AgentEventKind::kRebooted) {
       session_of_[ev.agent] = ev.session;
+      heard_since_s_[ev.agent] = ev.time_s;
       replan_now_ = true;
     }
   }
-  if (config_.start_agents) start_idle_agents(now);
+  if (config_.start_agents) {
+    start_idle_agents(now);
+    start_unheard_agents(now);
+  }
   for (const auto& kf : link_->take_keyframes()) ingest(kf);
 
   if (replan_now_ || now_s - last_plan_s_ >= config_.replan_period_s) {
@@ -84,6 +88,30 @@ void Server::start_idle_agents(TimeUs now) {
     link_->send_command(agent, protocol::Command::kStart, now);
     ++stats_.starts_sent;
     if (!new_session) ++stats_.starts_resent;
+    it->second = {rec.session, now_s};
+  }
+}
+
+// A restarted server (or one whose agent's keyframes all went missing) knows an exploring agent it
+// has no map of, and so plans nothing for it, while the agent, following an earlier server's plan,
+// sends keyframes only when it moves. kStart, which changes nothing for an exploring agent's state, asks
+// it for a keyframe now and to take this server's paths. Only after unheard_start_s without any
+// keyframe of the agent's session, and then at that period: in a run without a restart the first
+// keyframe arrives within a second or two of joining (a partial one within 2 s), so this does not fire.
+void Server::start_unheard_agents(TimeUs now) {
+  if (!(config_.unheard_start_s > 0)) return;
+  const double now_s = static_cast<double>(now) * 1e-6;
+  for (const auto& [agent, rec] : link_->registry().agents()) {
+    if (!rec.online || rec.state != protocol::AgentState::kExploring) continue;
+    auto heard = heard_since_s_.find(agent);
+    if (heard == heard_since_s_.end() || now_s - heard->second < config_.unheard_start_s) continue;
+    const Segment* seg = store_.segment(SegmentId{agent, rec.session});
+    if (seg != nullptr && !seg->keyframes.empty()) continue;
+    auto [it, first] = start_sent_.try_emplace(agent);
+    if (!first && it->second.session == rec.session && now_s - it->second.time_s < config_.unheard_start_s) continue;
+    link_->send_command(agent, protocol::Command::kStart, now);
+    ++stats_.starts_sent;
+    ++stats_.starts_unheard;
     it->second = {rec.session, now_s};
   }
 }

@@ -30,6 +30,14 @@ struct ServerConfig {
   double replan_period_s = 1.0;       // plan and send paths this often (and on merges)
   bool start_agents = true;           // send kStart to every agent whose heartbeat says idle,
   double start_retry_s = 1.0;         // again this often while its heartbeats still say idle (lost kStart)
+  // kStart to an agent whose heartbeats say exploring but of whose session the server holds no
+  // keyframe this long after it joined (and again this often while so; 5 s: a first keyframe may take
+  // the agent's 2 s re-send window plus the server's 2 s wait to be delivered partial under loss; 3 s
+  // fired once in two of 24 rooms runs at 10 % loss): a restarted server meets agents
+  // that follow an earlier server's path, send no keyframes standing and refuse its path numbers; the
+  // agent answers a kStart while exploring with a keyframe and takes the new server's paths (docs/faults.md).
+  // 0 = never.
+  double unheard_start_s = 5.0;
   // Waypoints sent per path (<= protocol::kMaxWaypoints). The plan is refreshed every replan period and
   // a robot drives at most 1.5 m/s, so the first ~24 m of a ~1 m-spaced path are all it can use
   // before the next one; a shorter message (6 CAN FD frames instead of up to 29) is also far likelier
@@ -55,6 +63,7 @@ struct ServerStats {
   uint64_t planner_rebuilds = 0;
   uint64_t starts_sent = 0;     // kStart commands, the first per session included
   uint64_t starts_resent = 0;   // of those, repeats for an agent still idle (its kStart was lost)
+  uint64_t starts_unheard = 0;  // of those, to an exploring agent of which no keyframe came (restarted server)
 };
 
 class Server {
@@ -102,6 +111,7 @@ class Server {
   void plan_and_send(double now_s, const std::vector<SubmapView>& submaps);
   std::optional<Eigen::Isometry3d> agent_pose_A(AgentId agent) const;
   void start_idle_agents(TimeUs now);
+  void start_unheard_agents(TimeUs now);
   void send_waypoints_A(AgentId agent, const std::vector<Eigen::Vector3d>& waypoints_A, uint8_t flags);
 
   ServerConfig config_;
@@ -116,6 +126,7 @@ class Server {
     double time_s = 0;
   };
   std::map<AgentId, StartSent> start_sent_;  // the last kStart per agent
+  std::map<AgentId, double> heard_since_s_;  // when the agent's current session was first heard (joined, rebooted)
   std::vector<MergeRecordEstimate> merges_;
   std::optional<double> complete_time_s_;
   bool all_done_ = false;

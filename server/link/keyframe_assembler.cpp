@@ -1,6 +1,9 @@
 #include "server/link/keyframe_assembler.hpp"
 
 #include <cstring>
+#include <iterator>
+
+#include "shared/protocol/messages.hpp"
 
 namespace muitare::server {
 namespace {
@@ -12,13 +15,31 @@ bool same_keyframe(const protocol::KeyframeChunkHeader& a, const protocol::Keyfr
 
 }  // namespace
 
-void KeyframeAssembler::add(const protocol::KeyframeChunkView& chunk, double now_s) {
+void KeyframeAssembler::Delivered::insert(uint32_t id) {
+  if (id < floor) return;
+  above.insert(id);
+  // A gap (a keyframe never seen: dropped by the agent, every chunk lost) must not grow the set
+  // forever: ids far below the newest delivered count as delivered (the agent gave them up long ago).
+  const uint32_t newest = *above.rbegin();
+  if (newest > kDeliveredWindow && floor < newest - kDeliveredWindow) floor = newest - kDeliveredWindow;
+  while (!above.empty() && *above.begin() <= floor) {
+    if (*above.begin() == floor) ++floor;
+    above.erase(above.begin());
+  }
+}
+
+std::optional<ChunkReceipt> KeyframeAssembler::add(const protocol::KeyframeChunkView& chunk, double now_s) {
   ++counters_.chunks;
   const auto& h = chunk.header;
-  auto done = delivered_up_to_.find({h.agent, h.session});
-  if (done != delivered_up_to_.end() && h.keyframe_id < done->second) {
+  ChunkReceipt receipt{h.agent, h.session, h.keyframe_id,
+                       static_cast<uint8_t>(h.chunk_index / protocol::kKeyframeAckWindowChunks), 0};
+  Delivered& done = delivered_[{h.agent, h.session}];
+  if (!done.newest_seen_valid || h.keyframe_id > done.newest_seen) done.newest_seen = h.keyframe_id;
+  done.newest_seen_valid = true;
+  if (done.contains(h.keyframe_id)) {
     ++counters_.stale_chunks;
-    return;
+    receipt.done = 0xFF;  // delivered already: nothing more of it is wanted
+    return receipt;
   }
   const Key key{h.agent, h.session, h.keyframe_id};
   auto it = pending_.find(key);
@@ -32,18 +53,22 @@ void KeyframeAssembler::add(const protocol::KeyframeChunkView& chunk, double now
   Pending& p = it->second;
   if (!same_keyframe(p.header, h) || h.chunk_index >= p.have.size()) {
     ++counters_.inconsistent_chunks;
-    return;
+    return std::nullopt;
   }
   if (p.have[h.chunk_index]) {
     ++counters_.duplicate_chunks;
-    return;
+  } else {
+    p.have[h.chunk_index] = true;
+    ++p.have_count;
+    for (size_t i = 0; i < chunk.point_count; ++i) {
+      const Vec3f v = chunk.point(i);
+      p.points.emplace_back(v.x, v.y, v.z);
+    }
   }
-  p.have[h.chunk_index] = true;
-  ++p.have_count;
-  for (size_t i = 0; i < chunk.point_count; ++i) {
-    const Vec3f v = chunk.point(i);
-    p.points.emplace_back(v.x, v.y, v.z);
-  }
+  const size_t first = size_t{receipt.window} * protocol::kKeyframeAckWindowChunks;
+  for (size_t b = 0; b < protocol::kKeyframeAckWindowChunks && first + b < p.have.size(); ++b)
+    if (p.have[first + b]) receipt.done = static_cast<uint8_t>(receipt.done | (1u << b));
+  return receipt;
 }
 
 Keyframe KeyframeAssembler::finish(const Pending& p, bool complete) {
@@ -68,26 +93,29 @@ Keyframe KeyframeAssembler::finish(const Pending& p, bool complete) {
 
 std::vector<Keyframe> KeyframeAssembler::take_ready(double now_s) {
   std::vector<Keyframe> ready;
-  // Map order is (agent, session, id): a keyframe is superseded by a complete newer one of the same
-  // agent and session, so walk each agent's run backwards to know whether a newer one is complete.
+  // Map order is (agent, session, id). Keyframes go out in id order per agent session (the keyframe
+  // store takes them only in order): a complete keyframe waits while an older one of its session may
+  // still get a re-sent chunk, at most until that one is abandoned or times out.
+  bool older_waiting = false;
+  std::pair<AgentId, uint16_t> run{0, 0};
   for (auto it = pending_.begin(); it != pending_.end();) {
     const auto& [agent, session, id] = it->first;
+    if (std::pair<AgentId, uint16_t>{agent, session} != run) {
+      run = {agent, session};
+      older_waiting = false;
+    }
     const Pending& p = it->second;
     const bool complete = p.have_count == p.have.size();
-    bool superseded = false;
-    for (auto later = std::next(it); later != pending_.end(); ++later) {
-      if (std::get<0>(later->first) != agent || std::get<1>(later->first) != session) break;
-      if (later->second.have_count == later->second.have.size()) {
-        superseded = true;
-        break;
-      }
-    }
-    if (complete || superseded || now_s - p.first_seen_s > timeout_s_) {
+    Delivered& done = delivered_[run];
+    // The agent keeps its `held_` newest keyframes: a chunk of one that many ids newer means this
+    // one is out of its queue and nothing more of it will come.
+    const bool abandoned = done.newest_seen_valid && done.newest_seen >= id + held_;
+    if (!older_waiting && (complete || abandoned || now_s - p.first_seen_s > timeout_s_)) {
       ready.push_back(finish(p, complete));
-      uint32_t& up_to = delivered_up_to_[{agent, session}];
-      if (id + 1 > up_to) up_to = id + 1;
+      done.insert(id);
       it = pending_.erase(it);
     } else {
+      older_waiting = true;
       ++it;
     }
   }

@@ -15,7 +15,7 @@ ServerLink::ServerLink(can::Port& port, const LinkConfig& config)
       endpoint_(std::make_unique<proto::isotp::Endpoint<proto::kMaxAgents, 16384, proto::kMaxPathBytes>>(
           proto::kServerNode, config.isotp)),
       registry_(config.agent_timeout_s),
-      assembler_(config.keyframe_timeout_s) {}
+      assembler_(config.keyframe_timeout_s, config.agent_keyframes_held) {}
 
 void ServerLink::poll(TimeUs now) {
   const double now_s = static_cast<double>(now) * 1e-6;
@@ -26,7 +26,7 @@ void ServerLink::poll(TimeUs now) {
   endpoint_->step(now, port_);
   proto::isotp::RxMessage msg;
   while (endpoint_->next_message(msg)) {
-    if (proto::is_agent(msg.peer)) handle_payload(msg.peer, msg.data, msg.size, now_s);
+    if (proto::is_agent(msg.peer)) handle_payload(msg.peer, msg.data, msg.size, now);
     else ++counters_.unknown_sender;
     endpoint_->release(msg.peer);
   }
@@ -119,7 +119,8 @@ void ServerLink::handle_frame(const can::Frame& f, TimeUs now) {
   }
 }
 
-void ServerLink::handle_payload(AgentId agent, const uint8_t* data, size_t len, double now_s) {
+void ServerLink::handle_payload(AgentId agent, const uint8_t* data, size_t len, TimeUs now) {
+  const double now_s = static_cast<double>(now) * 1e-6;
   proto::PayloadKind kind;
   if (!proto::peek_payload_kind(data, len, &kind) || kind != proto::PayloadKind::kKeyframeChunk) {
     ++counters_.decode_errors;
@@ -130,7 +131,15 @@ void ServerLink::handle_payload(AgentId agent, const uint8_t* data, size_t len, 
     ++counters_.decode_errors;
     return;
   }
-  assembler_.add(view, now_s);
+  const auto receipt = assembler_.add(view, now_s);
+  if (!receipt || !config_.acknowledge_chunks) return;
+  proto::KeyframeAck ack;
+  ack.session = receipt->session;
+  ack.keyframe_id = receipt->keyframe_id;
+  ack.window = receipt->window;
+  ack.done = receipt->done;
+  if (port_.send(proto::encode(ack, proto::kServerNode, agent), now) == can::SendResult::kSent)
+    ++counters_.keyframe_acks_sent;
 }
 
 void ServerLink::send_path(AgentId agent, proto::Path path) {

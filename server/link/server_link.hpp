@@ -32,6 +32,12 @@ struct LinkConfig {
   PathDeliveryConfig path_delivery;  // re-send of unacknowledged paths
   double agent_timeout_s = 3.0;      // no heartbeat for this long: the agent is lost
   double keyframe_timeout_s = 2.0;   // deliver a keyframe with missing chunks after this wait
+  // The agent keeps this many keyframes for sending and re-sending (firmware config::kKeyframeQueue):
+  // once a chunk of a keyframe this many ids newer arrives, an incomplete one is delivered as it is.
+  uint32_t agent_keyframes_held = 2;
+  // Answer every keyframe chunk with a KeyframeAck (which chunks of its window are held), so the
+  // agent re-sends only what is missing (docs/faults.md). false: the agent sends every chunk once.
+  bool acknowledge_chunks = true;
 };
 
 struct LinkCounters {
@@ -46,6 +52,7 @@ struct LinkCounters {
   uint64_t acks_received = 0;
   uint64_t command_acks = 0;        // acks of control commands (any verdict)
   uint64_t acks_sent = 0;           // one per heartbeat: feeds the agent's watchdog
+  uint64_t keyframe_acks_sent = 0;  // KeyframeAck frames, one per keyframe chunk received
 };
 
 class ServerLink {
@@ -73,7 +80,7 @@ class ServerLink {
 
  private:
   void handle_frame(const can::Frame& f, TimeUs now);
-  void handle_payload(AgentId agent, const uint8_t* data, size_t len, double now_s);
+  void handle_payload(AgentId agent, const uint8_t* data, size_t len, TimeUs now);
 
   can::Port& port_;
   LinkConfig config_;

@@ -369,6 +369,20 @@ struct SimRun::Impl {
   nlohmann::json fault_response_json() const {
     uint64_t tx_failures = 0, watchdog_stops = 0, rejected_malformed = 0, rejected_stale = 0;
     uint64_t paths_corrupted = 0, acted_on_corrupt = 0;
+    // The firmware's side of the keyframe chunk acknowledgement (session 5) and its unplanned keyframes.
+    uint64_t chunks_resent = 0, chunks_acked = 0, keyframes_acked = 0, keyframes_given_up = 0;
+    uint64_t keyframe_acks_ignored = 0, without_motion = 0, paths_duplicate = 0, starts_while_exploring = 0;
+    for (const auto& r : robots) {
+      const auto& k = r.agent->counters().keyframe;
+      chunks_resent += k.chunks_resent;
+      chunks_acked += k.chunks_acked;
+      keyframes_acked += k.keyframes_acked;
+      keyframes_given_up += k.keyframes_given_up;
+      keyframe_acks_ignored += k.acks_ignored;
+      without_motion += k.made_without_motion;
+      starts_while_exploring += k.starts_while_exploring;
+      paths_duplicate += r.agent->counters().follower.paths_duplicate;
+    }
     for (const auto& r : robots) {
       paths_corrupted += r.tap->tap_counters().paths_corrupted;
       acted_on_corrupt += r.corrupt_paths_acted_on;
@@ -426,7 +440,25 @@ struct SimRun::Impl {
             {"server_duplicate_chunks", asm_c.duplicate_chunks},
             {"server_isotp_failures", server->link().counters().isotp_failures},
             {"sessions_after_reboot", sessions_after_reboot},
-            {"sessions_after_reboot_merged", merged_after_reboot}};
+            {"sessions_after_reboot_merged", merged_after_reboot},
+            // Session 5: what the exchanges of docs/faults.md repeated (keys only added).
+            {"path_resends", server->link().path_delivery().resends},
+            {"paths_acked", server->link().path_delivery().acked},
+            {"paths_unacknowledged", server->link().path_delivery().unacknowledged},
+            {"firmware_paths_duplicate", paths_duplicate},
+            {"starts_resent", server->stats().starts_resent},
+            {"starts_unheard", server->stats().starts_unheard},
+            {"firmware_starts_while_exploring", starts_while_exploring},
+            {"isotp_duplicate_frames", server->link().isotp_counters().duplicate_frames},
+            {"keyframes_without_motion", without_motion},
+            {"server_keyframe_acks_sent", server->link().counters().keyframe_acks_sent},
+            {"server_keyframes_complete", asm_c.keyframes_complete},
+            {"server_keyframes_rejected", server->stats().keyframes_rejected},
+            {"firmware_chunks_resent", chunks_resent},
+            {"firmware_chunks_acked", chunks_acked},
+            {"firmware_keyframes_acked", keyframes_acked},
+            {"firmware_keyframes_given_up", keyframes_given_up},
+            {"firmware_keyframe_acks_ignored", keyframe_acks_ignored}};
   }
 
   // A merge the server made, judged against the true transform of its two segments.

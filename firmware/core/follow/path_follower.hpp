@@ -40,6 +40,9 @@ class PathFollower {
   // Drops the path and commands zero from now on (watchdog, e-stop, no odometry). The sequence
   // number is kept, so an old path replayed afterwards is still stale.
   void stop();
+  // Accepts the next path whatever its sequence number (the current one, if any, is kept): a new
+  // server numbers its paths from 1 again.
+  void forget_sequence() { has_seq_ = false; }
 
   bool active() const { return active_; }
   bool completed() const { return completed_; }

@@ -27,12 +27,39 @@ struct KeyframeRecord {
   TimeUs stamp_us = 0;      // end of scan, agent clock
   Pose3f T_A_S;             // sensor in the agent's odometry frame A_i
   uint16_t count = 0;       // points
-  uint16_t next_chunk = 0;  // chunks already handed to ISO-TP
+  uint16_t next_chunk = 0;  // chunks already handed to ISO-TP once (the first pass)
   uint16_t points_per_chunk = config::kPointsPerChunk;  // 1..kPointsPerChunk (LinkConfig)
+  // Re-send state (KeyframeOutbox): which chunks the server said it needs no more (KeyframeAck), the
+  // re-send rounds done, where the open round is, and when a chunk of this keyframe last went out.
+  uint32_t done[8] = {};    // bit i of word i / 32: chunk i acknowledged (256 chunks at most)
+  uint16_t done_count = 0;
+  uint8_t resend_rounds = 0;
+  bool round_open = false;
+  uint16_t resend_cursor = 0;
+  TimeUs last_sent_us = 0;
   QuantizedPoint points[config::kMaxKeyframePoints];
 
   uint16_t chunk_count() const {
     return static_cast<uint16_t>(count == 0 ? 1 : (count + points_per_chunk - 1) / points_per_chunk);
+  }
+  bool chunk_done(uint16_t i) const { return (done[i / 32] >> (i % 32)) & 1u; }
+  bool first_pass_done() const { return next_chunk >= chunk_count(); }
+  bool all_done() const { return done_count >= chunk_count(); }
+  // Marks chunk i as not needed again; false if it already was.
+  bool mark_done(uint16_t i) {
+    if (chunk_done(i)) return false;
+    done[i / 32] |= 1u << (i % 32);
+    ++done_count;
+    return true;
+  }
+  void reset_send_state() {
+    next_chunk = 0;
+    for (auto& w : done) w = 0;
+    done_count = 0;
+    resend_rounds = 0;
+    round_open = false;
+    resend_cursor = 0;
+    last_sent_us = 0;
   }
 };
 

@@ -48,6 +48,8 @@ void ServerLink::drain_events(LinkCounters& c) {
 void ServerLink::receive(can::Port& port, TimeUs now, LinkInbox& inbox, LinkCounters& c) {
   inbox.server_heard = false;
   inbox.commands.clear();
+  inbox.keyframe_acks.clear();
+  inbox.keyframe_acks_dropped = 0;
   inbox.path = nullptr;
   inbox.bad_messages = 0;
   can::Frame f;
@@ -77,6 +79,15 @@ void ServerLink::receive(can::Port& port, TimeUs now, LinkInbox& inbox, LinkCoun
         continue;
       }
       if (inbox.commands.push_back(cmd) != Status::kOk) ++c.frames_rx_ignored;  // > 4 in one poll
+      continue;
+    }
+    if (id.type == protocol::MsgType::kKeyframeAck) {
+      protocol::KeyframeAck ack;
+      if (protocol::decode(f, ack) != Status::kOk) {
+        ++c.frames_rx_malformed;
+        continue;
+      }
+      if (inbox.keyframe_acks.push_back(ack) != Status::kOk) ++inbox.keyframe_acks_dropped;
       continue;
     }
     ++c.frames_rx_ignored;  // acks and anything else the agent does not act on

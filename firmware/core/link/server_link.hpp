@@ -23,6 +23,8 @@ namespace muitare::firmware {
 struct LinkInbox {
   bool server_heard = false;  // a frame from node 0 for us (or broadcast) arrived
   FixedVector<protocol::ControlCommand, 4> commands;  // decoded, addressed to us or broadcast
+  FixedVector<protocol::KeyframeAck, 8> keyframe_acks;  // decoded, for us (any session: the agent checks)
+  uint32_t keyframe_acks_dropped = 0;  // more than 8 in one poll
   const protocol::Path* path = nullptr;  // a decoded path for this agent (any session), valid until
                                          // the next receive(); malformed ones are counted, not shown
   uint32_t bad_messages = 0;  // ISO-TP messages that did not decode as a path for this agent

@@ -98,9 +98,10 @@ TEST(Quantization, TheProtocolEncoderReproducesOurCentimetresExactly) {
   }
 }
 
-TEST(KeyframeOutbox, DropsTheOldestWhenFullAndStaleOnesAtTheFront) {
+TEST(KeyframeOutbox, DropsTheOldestWhenFullAndStaleOnes) {
   static KeyframeOutbox box;
   KeyframeCounters c;
+  const ResendPolicy off;
   box.configure(1000);
   for (uint32_t i = 0; i < config::kKeyframeQueue + 1; ++i) {
     KeyframeRecord& r = box.reserve(c);
@@ -112,13 +113,17 @@ TEST(KeyframeOutbox, DropsTheOldestWhenFullAndStaleOnesAtTheFront) {
   EXPECT_EQ(c.dropped_queue_full, 1u);
   EXPECT_EQ(c.chunks_dropped, 2u);
   EXPECT_EQ(box.size(), config::kKeyframeQueue);
-  KeyframeRecord* front = box.front(150, c);
-  ASSERT_NE(front, nullptr);
-  EXPECT_EQ(front->id, 1u);  // 0 was pushed out
-  box.chunk_sent(c);
+  box.expire(150, off, c);
+  ChunkPick p = box.pick(150, off);
+  ASSERT_TRUE(p);
+  EXPECT_EQ(p.kf->id, 1u);  // 0 was pushed out
+  EXPECT_EQ(p.index, 0u);
+  EXPECT_FALSE(p.resend);
+  box.chunk_sent(p, 150, c);
   EXPECT_EQ(c.chunks_sent, 1u);
   // Long after: everything left is stale.
-  EXPECT_EQ(box.front(100000, c), nullptr);
+  box.expire(100000, off, c);
+  EXPECT_FALSE(box.pick(100000, off));
   EXPECT_EQ(c.dropped_stale, config::kKeyframeQueue);
   EXPECT_EQ(c.chunks_dropped, 2u + 1u + 2u * (config::kKeyframeQueue - 1));
   EXPECT_EQ(box.size(), 0u);
@@ -127,18 +132,176 @@ TEST(KeyframeOutbox, DropsTheOldestWhenFullAndStaleOnesAtTheFront) {
 TEST(KeyframeOutbox, CountsAKeyframeSentWhenItsLastChunkGoes) {
   static KeyframeOutbox box;
   KeyframeCounters c;
+  const ResendPolicy off;
   box.configure(1000000);
   KeyframeRecord& r = box.reserve(c);
   r.stamp_us = 0;
   r.count = config::kPointsPerChunk + 1;  // two chunks
   box.push();
-  ASSERT_NE(box.front(1, c), nullptr);
-  box.chunk_sent(c);
+  ChunkPick p = box.pick(1, off);
+  ASSERT_TRUE(p);
+  box.chunk_sent(p, 1, c);
   EXPECT_EQ(c.sent, 0u);
-  ASSERT_NE(box.front(2, c), nullptr);
-  box.chunk_sent(c);
+  p = box.pick(2, off);
+  ASSERT_TRUE(p);
+  EXPECT_EQ(p.index, 1u);
+  box.chunk_sent(p, 2, c);
   EXPECT_EQ(c.sent, 1u);
-  EXPECT_EQ(box.front(3, c), nullptr);
+  box.expire(3, off, c);  // without chunk acknowledgement a sent keyframe leaves at once
+  EXPECT_EQ(box.size(), 0u);
+  EXPECT_FALSE(box.pick(3, off));
+  EXPECT_EQ(c.keyframes_given_up, 0u);
+}
+
+// --- Chunk acknowledgement and re-send (session 5) -----------------------------------------------
+namespace {
+
+KeyframeRecord& queue_keyframe(KeyframeOutbox& box, KeyframeCounters& c, uint32_t id, TimeUs stamp, uint16_t chunks) {
+  KeyframeRecord& r = box.reserve(c);
+  r.id = id;
+  r.stamp_us = stamp;
+  r.points_per_chunk = 10;
+  r.count = static_cast<uint16_t>(10 * chunks);
+  box.push();
+  return r;
+}
+
+// Sends every first-pass chunk of the queue at `now`; returns how many.
+int send_first_pass(KeyframeOutbox& box, KeyframeCounters& c, const ResendPolicy& on, TimeUs now) {
+  int n = 0;
+  for (ChunkPick p = box.pick(now, on); p && !p.resend; p = box.pick(now, on), ++n) box.chunk_sent(p, now, c);
+  return n;
+}
+
+ResendPolicy resend_on() {
+  ResendPolicy on;
+  on.enabled = true;
+  on.ack_timeout_us = 100;
+  on.rounds = 2;
+  return on;
+}
+
+}  // namespace
+
+TEST(KeyframeOutbox, ALostChunkIsResentAfterTheAckTimeoutAndTheKeyframeLeavesWhenComplete) {
+  static KeyframeOutbox box;
+  KeyframeCounters c;
+  const ResendPolicy on = resend_on();
+  box.configure(1'000'000);
+  queue_keyframe(box, c, 5, 0, 3);
+  ASSERT_EQ(send_first_pass(box, c, on, 10), 3);
+  EXPECT_TRUE(box.acknowledge(5, 0, 0b101, c));  // chunk 1 lost
+  EXPECT_EQ(c.chunks_acked, 2u);
+  EXPECT_FALSE(box.pick(50, on)) << "no re-send before the ack timeout";
+  ChunkPick p = box.pick(110, on);
+  ASSERT_TRUE(p);
+  EXPECT_TRUE(p.resend);
+  EXPECT_EQ(p.index, 1u);
+  box.chunk_sent(p, 110, c);
+  EXPECT_EQ(c.chunks_resent, 1u);
+  EXPECT_FALSE(box.pick(150, on)) << "one copy per round, and the next round waits for the timeout again";
+  EXPECT_TRUE(box.acknowledge(5, 0, 0b111, c));
+  box.expire(160, on, c);
+  EXPECT_EQ(box.size(), 0u);
+  EXPECT_EQ(c.keyframes_acked, 1u);
+  EXPECT_EQ(c.keyframes_given_up, 0u);
+}
+
+TEST(KeyframeOutbox, ResendsAreBoundedByRoundsAndAge) {
+  static KeyframeOutbox box;
+  KeyframeCounters c;
+  const ResendPolicy on = resend_on();  // 2 rounds
+  box.configure(1'000'000);
+  queue_keyframe(box, c, 1, 0, 2);
+  send_first_pass(box, c, on, 0);
+  TimeUs t = 0;
+  int resent = 0;
+  for (int i = 0; i < 20; ++i, t += 200) {  // no ack ever comes
+    for (ChunkPick p = box.pick(t, on); p; p = box.pick(t, on)) {
+      box.chunk_sent(p, t, c);
+      ++resent;
+    }
+    box.expire(t, on, c);
+  }
+  EXPECT_EQ(resent, 4) << "2 chunks x 2 rounds";
+  EXPECT_EQ(box.size(), 0u);
+  EXPECT_EQ(c.keyframes_given_up, 1u);
+  // Age: a keyframe past max_age is given up whatever rounds are left.
+  box.configure(1000);
+  queue_keyframe(box, c, 2, 0, 1);
+  send_first_pass(box, c, on, 0);
+  box.expire(5000, on, c);
+  EXPECT_EQ(box.size(), 0u);
+  EXPECT_EQ(c.keyframes_given_up, 2u);
+}
+
+TEST(KeyframeOutbox, FirstPassGoesFirstThenTheNewestKeyframesResends) {
+  static KeyframeOutbox box;
+  KeyframeCounters c;
+  const ResendPolicy on = resend_on();
+  box.configure(1'000'000);
+  queue_keyframe(box, c, 1, 0, 2);
+  send_first_pass(box, c, on, 0);  // keyframe 1 sent once, nothing acknowledged
+  queue_keyframe(box, c, 2, 1, 2);
+  ChunkPick p = box.pick(500, on);
+  ASSERT_TRUE(p);
+  EXPECT_EQ(p.kf->id, 2u) << "a new keyframe's first pass before any re-send";
+  EXPECT_FALSE(p.resend);
+  box.chunk_sent(p, 500, c);
+  p = box.pick(500, on);
+  box.chunk_sent(p, 500, c);
+  p = box.pick(500, on);  // keyframe 2's round is not due yet (just sent): keyframe 1's is
+  ASSERT_TRUE(p);
+  EXPECT_EQ(p.kf->id, 1u);
+  EXPECT_TRUE(p.resend);
+  p = box.pick(700, on);
+  ASSERT_TRUE(p);
+  EXPECT_EQ(p.kf->id, 2u) << "both due: the newest first";
+  EXPECT_TRUE(p.resend);
+}
+
+TEST(KeyframeOutbox, ASupersededKeyframeDropsItsResends) {
+  static KeyframeOutbox box;
+  KeyframeCounters c;
+  const ResendPolicy on = resend_on();
+  box.configure(1'000'000);
+  for (uint32_t id = 0; id < config::kKeyframeQueue; ++id) {
+    queue_keyframe(box, c, id, id, 2);
+    send_first_pass(box, c, on, id);
+  }
+  queue_keyframe(box, c, 9, 10, 2);  // the queue is full: the oldest (waiting for re-sends) goes
+  EXPECT_EQ(c.keyframes_given_up, 1u);
+  EXPECT_EQ(c.dropped_queue_full, 0u) << "it was sent once: given up, not dropped unsent";
+  EXPECT_FALSE(box.acknowledge(0, 0, 0b11, c)) << "its ack comes too late: nothing to apply it to";
+  for (TimeUs t = 1000; t < 5000; t += 100)
+    for (ChunkPick p = box.pick(t, on); p; p = box.pick(t, on)) {
+      EXPECT_NE(p.kf->id, 0u);
+      box.chunk_sent(p, t, c);
+    }
+}
+
+TEST(KeyframeOutbox, StaleDuplicatedAndHostileAcksChangeNothingTheyShouldNot) {
+  static KeyframeOutbox box;
+  KeyframeCounters c;
+  const ResendPolicy on = resend_on();
+  box.configure(1'000'000);
+  queue_keyframe(box, c, 7, 0, 3);
+  ChunkPick p = box.pick(0, on);
+  box.chunk_sent(p, 0, c);  // only chunk 0 went out so far
+  EXPECT_FALSE(box.acknowledge(8, 0, 0b1, c)) << "unknown keyframe id";
+  EXPECT_FALSE(box.acknowledge(7, 1, 0b1, c)) << "window beyond the keyframe's 3 chunks";
+  EXPECT_FALSE(box.acknowledge(7, 0, 0b1000, c)) << "chunk index beyond the keyframe";
+  EXPECT_FALSE(box.acknowledge(7, 0, 0b10, c)) << "a chunk that never went out cannot have arrived";
+  EXPECT_EQ(c.chunks_acked, 0u);
+  EXPECT_TRUE(box.acknowledge(7, 0, 0b1, c));
+  EXPECT_TRUE(box.acknowledge(7, 0, 0b1, c)) << "a duplicate is harmless";
+  EXPECT_EQ(c.chunks_acked, 1u);
+  send_first_pass(box, c, on, 10);
+  EXPECT_TRUE(box.acknowledge(7, 0, 0b011, c));
+  EXPECT_TRUE(box.acknowledge(7, 0, 0b001, c)) << "an older (stale) bitmap clears nothing";
+  p = box.pick(200, on);
+  ASSERT_TRUE(p);
+  EXPECT_EQ(p.index, 2u) << "only the missing chunk goes again";
 }
 
 TEST(TokenBucket, LimitsTheLongRunRateToTheBudget) {

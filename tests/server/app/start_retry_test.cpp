@@ -14,6 +14,7 @@ TEST(ServerStart, ALostStartIsResentWhileTheAgentSaysIdleAndStopsWhenItExplores)
   auto server_port = bus.attach();
   auto agent_port = bus.attach();
   ServerConfig cfg;
+  cfg.unheard_start_s = 0;  // this played agent never sends a keyframe: the restart rule is tested below
   Server server(cfg, *server_port);
   constexpr protocol::NodeId kAgent = 2;
   protocol::AgentState state = protocol::AgentState::kIdle;

@@ -235,3 +235,167 @@ TEST(FirmwareServerLink, ADuplicatedPathIsAcknowledgedNotRestarted) {
 
 }  // namespace
 }  // namespace muitare::server
+
+namespace muitare::server {
+namespace {
+
+// Keyframe chunks on a lossy bus (session 5): the real agent makes a keyframe of the same room scan
+// every 0.7 s (a robot at 1.5 m/s) for 30 s; the server link acknowledges chunks (KeyframeAck) and the
+// agent re-sends the missing ones. What share of the keyframes' points reaches the server?
+struct ChunkDelivery {
+  double points_share = 0;     // points delivered / points of the keyframes made
+  double complete_share = 0;   // keyframes delivered whole / keyframes made
+  uint64_t frames = 0;         // every frame on the bus (data, flow control, acks)
+  uint32_t resent = 0;
+  uint32_t given_up = 0;
+  uint64_t acks = 0;
+  bool in_order = true;        // keyframe ids delivered strictly increasing (the keyframe store needs it)
+};
+
+ChunkDelivery deliver_keyframes(double loss, bool acknowledge, uint32_t seed, uint16_t points_per_chunk = 0,
+                                TimeUs n_bs_us = 0, int rounds = -1) {
+  bus::MemBusConfig bc;
+  bc.faults.loss_probability = loss;
+  bc.faults.seed = seed;
+  bus::MemBus lossy(bc);
+  auto server_port = lossy.attach();
+  auto agent_port = lossy.attach();
+  RecordingDrive drive;
+  auto agent = std::make_unique<firmware::Agent>(*agent_port, drive);
+  LinkConfig lc;
+  lc.acknowledge_chunks = acknowledge;
+  ServerLink link{*server_port, lc};
+  firmware::AgentConfig cfg;
+  cfg.node_id = 2;
+  cfg.auto_start = true;
+  cfg.link.bandwidth_bytes_per_s = 40'000;  // the simulation runs' budget
+  if (points_per_chunk != 0) cfg.link.points_per_chunk = points_per_chunk;
+  if (n_bs_us != 0) cfg.link.isotp_n_bs_us = static_cast<uint32_t>(n_bs_us);
+  if (rounds >= 0) cfg.link.chunk_resend_rounds = static_cast<uint8_t>(rounds);
+  EXPECT_EQ(agent->init(cfg, 0), Status::kOk);
+  const auto scan = room_scan();
+  Pose3f pose;
+  TimeUs now = 0;
+  size_t points_made = 0, keyframes_made = 0;
+  for (int k = 0; k < 43; ++k) {
+    pose.t.x = 1.05f * static_cast<float>(k);
+    agent->on_odometry(pose, now);
+    agent->on_scan_chunk(scan.data(), scan.size(), now);
+    agent->on_end_of_scan(now);
+    if (agent->counters().keyframe.made > keyframes_made) {
+      keyframes_made = agent->counters().keyframe.made;
+      points_made += agent->downsampler().voxel_count();
+    }
+    for (const TimeUs end = now + 700'000; now < end; now += kTickUs) {
+      agent->on_odometry(pose, now);
+      lossy.advance_to(now);
+      agent->step(now);
+      link.poll(now);
+    }
+  }
+  for (const TimeUs end = now + 3'000'000; now < end; now += kTickUs) {  // let the last ones finish
+    agent->on_odometry(pose, now);
+    lossy.advance_to(now);
+    agent->step(now);
+    link.poll(now);
+  }
+  size_t points = 0;
+  ChunkDelivery d;
+  bool first = true;
+  uint32_t last_id = 0;
+  for (const auto& kf : link.take_keyframes()) {
+    points += kf.points_S.size();
+    if (!first && kf.id <= last_id) d.in_order = false;
+    first = false;
+    last_id = kf.id;
+  }
+  d.points_share = static_cast<double>(points) / static_cast<double>(points_made);
+  d.complete_share = static_cast<double>(link.assembler_counters().keyframes_complete) / static_cast<double>(keyframes_made);
+  d.frames = lossy.stats().frames;
+  d.resent = agent->counters().keyframe.chunks_resent;
+  d.given_up = agent->counters().keyframe.keyframes_given_up;
+  d.acks = link.counters().keyframe_acks_sent;
+  return d;
+}
+
+// Measured (3 seeds, 160-point chunks, N_Bs 100 ms, 6 rounds): without loss nothing is re-sent and the
+// bus carries 5 % more frames (one 8-byte KeyframeAck per chunk); at 5 % loss 97 % of the points
+// arrive instead of 41 %, at 10 % loss 49 % instead of 18 % (the flow-control round trip per chunk at
+// the simulator's 10 ms step, and N_Bs per lost first frame or flow control, bound how many re-sends
+// fit before the next keyframes supersede a keyframe).
+TEST(FirmwareServerLink, LostKeyframeChunksAreResentUntilAcknowledged) {
+  const ChunkDelivery clean_off = deliver_keyframes(0.0, false, 3);
+  const ChunkDelivery clean_on = deliver_keyframes(0.0, true, 3);
+  EXPECT_DOUBLE_EQ(clean_on.points_share, 1.0);
+  EXPECT_DOUBLE_EQ(clean_on.complete_share, 1.0);
+  EXPECT_EQ(clean_on.resent, 0u) << "nothing lost, nothing re-sent";
+  EXPECT_LE(clean_on.frames, clean_off.frames * 106 / 100) << "acks cost at most 6 % more frames";
+  EXPECT_EQ(clean_on.given_up, 0u);
+
+  const ChunkDelivery five_off = deliver_keyframes(0.05, false, 3);
+  const ChunkDelivery five_on = deliver_keyframes(0.05, true, 3);
+  EXPECT_GE(five_on.points_share, 0.85) << "without re-sends " << five_off.points_share;
+  EXPECT_GT(five_on.resent, 50u);
+  const ChunkDelivery ten_off = deliver_keyframes(0.10, false, 3);
+  const ChunkDelivery ten_on = deliver_keyframes(0.10, true, 3);
+  EXPECT_GE(ten_on.points_share, 0.40);
+  EXPECT_GE(ten_on.points_share, 2.0 * ten_off.points_share);
+  EXPECT_TRUE(five_on.in_order && ten_on.in_order) << "keyframes reach the store in id order";
+  // Bounded: at most 6 re-sends per chunk, within the 40 kB/s budget (the token bucket).
+  EXPECT_LE(ten_on.resent, 6u * 7u * 43u);
+}
+
+TEST(FirmwareServerLink, MeasureChunkDelivery) {
+  if (std::getenv("MUITARE_MEASURE_CHUNKS") == nullptr) GTEST_SKIP() << "set MUITARE_MEASURE_CHUNKS=1 to print the figures";
+  for (double loss : {0.0, 0.05, 0.10}) {
+    for (uint16_t ppc : {160, 120, 80}) {
+      for (TimeUs nbs : {250'000, 100'000, 50'000}) {
+        for (int rounds : {0, 3, 6}) {
+          ChunkDelivery sum;
+          for (uint32_t seed : {3u, 4u, 5u}) {
+            const ChunkDelivery d = deliver_keyframes(loss, rounds > 0, seed, ppc, nbs, rounds);
+            sum.points_share += d.points_share / 3;
+            sum.complete_share += d.complete_share / 3;
+            sum.frames += d.frames / 3;
+            sum.resent += d.resent / 3;
+          }
+          std::printf("loss %.2f ppc %3u nbs %3u ms rounds %d: points %.3f complete %.3f frames %lu resent %u\n", loss,
+                      unsigned(ppc), unsigned(nbs / 1000), rounds, sum.points_share, sum.complete_share,
+                      static_cast<unsigned long>(sum.frames), sum.resent);
+        }
+      }
+    }
+  }
+}
+
+}  // namespace
+}  // namespace muitare::server
+
+namespace muitare::server {
+namespace {
+
+// Hostile or stale KeyframeAcks (another session's, an unknown keyframe's, a malformed frame) are
+// counted and change nothing: they do not switch re-sending on either.
+TEST(FirmwareServerLink, KeyframeAcksForAnotherSessionOrKeyframeAreIgnored) {
+  Rig rig;
+  firmware::AgentConfig cfg;
+  cfg.node_id = 4;
+  cfg.session = 9;
+  cfg.auto_start = true;
+  ASSERT_EQ(rig.agent.init(cfg, 0), Status::kOk);
+  auto intruder = rig.bus.attach();
+  intruder->send(protocol::encode(protocol::KeyframeAck{8, 0, 0xFF, 0}, protocol::kServerNode, 4), 0);  // old session
+  intruder->send(protocol::encode(protocol::KeyframeAck{9, 12345, 0x01, 0}, protocol::kServerNode, 4), 0);  // unknown id
+  can::Frame bad = protocol::encode(protocol::KeyframeAck{9, 0, 0x01, 0}, protocol::kServerNode, 4);
+  bad.data[7] |= 0x80;  // reserved bit
+  intruder->send(bad, 0);
+  rig.run_for(100000);
+  const auto& k = rig.agent.counters().keyframe;
+  EXPECT_EQ(k.acks_received, 2u);
+  EXPECT_EQ(k.acks_ignored, 2u);
+  EXPECT_EQ(k.chunks_acked, 0u);
+  EXPECT_GE(rig.agent.counters().link.frames_rx_malformed, 1u);
+}
+
+}  // namespace
+}  // namespace muitare::server

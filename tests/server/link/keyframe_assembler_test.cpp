@@ -59,15 +59,59 @@ TEST(KeyframeAssembler, LostChunkLosesOnlyItsPoints) {
   EXPECT_TRUE(a.take_ready(10.0).empty());
 }
 
-TEST(KeyframeAssembler, NewerCompleteKeyframeSupersedesAnIncompleteOne) {
-  KeyframeAssembler a(100.0);
-  std::vector<uint8_t> b0, b1;
+// Session 5: the agent re-sends missing chunks newest keyframe first, so a complete newer keyframe no
+// longer ends an older one; a chunk of a keyframe two ids newer (the agent holds two) does.
+TEST(KeyframeAssembler, AnIncompleteKeyframeWaitsUntilTheAgentCanNoLongerBeSendingIt) {
+  KeyframeAssembler a(100.0, 2);
+  std::vector<uint8_t> b0, b1, b2, b3;
   a.add(make_chunk(b0, 1, 0, 2, 3), 0.0);
   a.add(make_chunk(b1, 2, 0, 1, 3), 0.1);
-  const auto ready = a.take_ready(0.1);
+  EXPECT_TRUE(a.take_ready(0.1).empty()) << "the complete one waits: keyframes go in id order";
+  a.add(make_chunk(b2, 1, 1, 2, 4), 0.3);  // keyframe 1's missing chunk, re-sent after keyframe 2
+  auto ready = a.take_ready(0.3);
   ASSERT_EQ(ready.size(), 2u);
   EXPECT_EQ(ready[0].id, 1u);
+  EXPECT_EQ(ready[0].points_S.size(), 7u) << "whole, with the late chunk";
   EXPECT_EQ(ready[1].id, 2u);
+  // Keyframe 5 stays incomplete; a chunk of keyframe 7 means the agent has let it go.
+  std::vector<uint8_t> c0, c1;
+  a.add(make_chunk(c0, 5, 0, 2, 3), 1.0);
+  EXPECT_TRUE(a.take_ready(1.0).empty());
+  a.add(make_chunk(c1, 7, 0, 2, 3), 1.1);
+  ready = a.take_ready(1.1);
+  ASSERT_EQ(ready.size(), 1u);
+  EXPECT_EQ(ready[0].id, 5u);
+  EXPECT_EQ(a.counters().keyframes_partial, 1u);
+}
+
+// The receipt each chunk is answered with (the KeyframeAck): the chunks of its 8-chunk window held,
+// all of them once the keyframe was delivered, nothing for an inconsistent chunk.
+TEST(KeyframeAssembler, ReceiptsSayWhichChunksOfTheWindowAreHeld) {
+  KeyframeAssembler a(100.0);
+  std::vector<uint8_t> b[12];
+  auto r = a.add(make_chunk(b[0], 4, 0, 10, 2), 0.0);
+  ASSERT_TRUE(r);
+  EXPECT_EQ(r->agent, 2);
+  EXPECT_EQ(r->session, 1);
+  EXPECT_EQ(r->keyframe_id, 4u);
+  EXPECT_EQ(r->window, 0);
+  EXPECT_EQ(r->done, 0b1);
+  r = a.add(make_chunk(b[1], 4, 2, 10, 2), 0.0);
+  EXPECT_EQ(r->done, 0b101);
+  r = a.add(make_chunk(b[2], 4, 9, 10, 2), 0.0);  // window 1: chunks 8, 9
+  EXPECT_EQ(r->window, 1);
+  EXPECT_EQ(r->done, 0b10);
+  r = a.add(make_chunk(b[3], 4, 2, 10, 2), 0.0);  // a duplicate is answered too (its ack may be lost)
+  EXPECT_EQ(r->done, 0b101);
+  EXPECT_EQ(a.counters().duplicate_chunks, 1u);
+  r = a.add(make_chunk(b[4], 4, 3, 11, 2), 0.0);  // claims another chunk count
+  EXPECT_FALSE(r);
+  for (uint16_t i : {1, 3, 4, 5, 6, 7, 8}) a.add(make_chunk(b[5], 4, i, 10, 2), 0.0);
+  ASSERT_EQ(a.take_ready(0.0).size(), 1u);
+  r = a.add(make_chunk(b[6], 4, 9, 10, 2), 0.5);  // after delivery: nothing more is wanted
+  ASSERT_TRUE(r);
+  EXPECT_EQ(r->done, 0xFF);
+  EXPECT_EQ(a.counters().stale_chunks, 1u);
 }
 
 TEST(KeyframeAssembler, DuplicateAndInconsistentChunksAreCounted) {
