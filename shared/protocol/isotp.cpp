@@ -253,6 +253,7 @@ bool Receiver::pop_end(NResult* result, size_t* size) {
 void Receiver::fail(NResult r) {
   push_end(r, len_);
   state_ = RxState::kIdle;
+  early_held_ = false;
 }
 
 namespace {
@@ -304,6 +305,7 @@ void Receiver::take_first(const uint8_t* data, size_t can_dl, size_t ff_dl, size
   rx_dl_ = can_dl;
   next_sn_ = 1;
   last_cf_bytes_ = 0;
+  early_held_ = false;
   in_block_ = 0;
   state_ = RxState::kSendFlowControl;
   due_since_ = now;
@@ -375,44 +377,71 @@ bool Receiver::on_frame(const uint8_t* data, size_t can_dl, TimeUs now) {
         ++duplicates_;
         return true;
       }
-      if ((data[0] & 0x0F) != next_sn_) {
+      const uint8_t sn = data[0] & 0x0F;
+      if (sn != next_sn_) {
+        // One frame early (the bus swapped it with the one before): hold it for the one it overtook,
+        // unless one is held already (then two are out of place: abort as the standard says). Its
+        // exact repeat is a bus duplicate of the held frame.
+        const bool early = sn == ((next_sn_ + 1) & 0x0F);
+        if (early && early_held_ && can_dl == early_len_ && std::memcmp(data, early_frame_, can_dl) == 0) {
+          ++duplicates_;
+          return true;
+        }
+        if (early && !early_held_ && (cfg_->block_size == 0 || in_block_ + 1u < cfg_->block_size)) {
+          std::memcpy(early_frame_, data, can_dl);
+          early_len_ = can_dl;
+          early_held_ = true;
+          return true;
+        }
         fail(NResult::kWrongSn);
         return true;
       }
-      const size_t remaining = len_ - received_;
-      size_t n = 0;
-      if (remaining > rx_dl_ - 1) {
-        if (can_dl != rx_dl_) {  // only the last CF may be shorter than RX_DL
-          fail(NResult::kError);
-          return true;
-        }
-        n = rx_dl_ - 1;
+      take_consecutive(data, can_dl, now);
+      if (early_held_ && state_ == RxState::kWaitConsecutive) {
+        early_held_ = false;
+        ++reordered_;
+        take_consecutive(early_frame_, early_len_, now);
       } else {
-        if (can_dl < remaining + 1 || can_dl > rx_dl_) {
-          fail(NResult::kError);
-          return true;
-        }
-        n = remaining;
-      }
-      std::memcpy(buf_ + received_, data + 1, n);
-      received_ += n;
-      last_cf_bytes_ = n;
-      last_cf_dl_ = can_dl;
-      next_sn_ = static_cast<uint8_t>((next_sn_ + 1) & 0x0F);
-      if (received_ == len_) {
-        state_ = RxState::kComplete;
-        push_end(NResult::kOk, len_);
-      } else if (cfg_->block_size != 0 && ++in_block_ == cfg_->block_size) {
-        in_block_ = 0;
-        state_ = RxState::kSendFlowControl;
-        due_since_ = now;
-      } else {
-        cf_deadline_ = now + cfg_->n_cr_us;
+        early_held_ = false;  // the message (or its block) ended before the held frame: not data of ours
       }
       return true;
     }
 
     default: return false;  // FC frames belong to the sender; PCI 4..15 are reserved
+  }
+}
+
+// Takes the consecutive frame with the expected SN: its length rules, the data, the block and the end.
+void Receiver::take_consecutive(const uint8_t* data, size_t can_dl, TimeUs now) {
+  const size_t remaining = len_ - received_;
+  size_t n = 0;
+  if (remaining > rx_dl_ - 1) {
+    if (can_dl != rx_dl_) {  // only the last CF may be shorter than RX_DL
+      fail(NResult::kError);
+      return;
+    }
+    n = rx_dl_ - 1;
+  } else {
+    if (can_dl < remaining + 1 || can_dl > rx_dl_) {
+      fail(NResult::kError);
+      return;
+    }
+    n = remaining;
+  }
+  std::memcpy(buf_ + received_, data + 1, n);
+  received_ += n;
+  last_cf_bytes_ = n;
+  last_cf_dl_ = can_dl;
+  next_sn_ = static_cast<uint8_t>((next_sn_ + 1) & 0x0F);
+  if (received_ == len_) {
+    state_ = RxState::kComplete;
+    push_end(NResult::kOk, len_);
+  } else if (cfg_->block_size != 0 && ++in_block_ == cfg_->block_size) {
+    in_block_ = 0;
+    state_ = RxState::kSendFlowControl;
+    due_since_ = now;
+  } else {
+    cf_deadline_ = now + cfg_->n_cr_us;
   }
 }
 
@@ -562,11 +591,12 @@ bool EndpointBase::on_frame(const can::Frame& f, TimeUs now) {
     ++counters_.frames_ignored;
     return true;
   }
-  const uint32_t dups = s->rx->duplicates();
+  const uint32_t dups = s->rx->duplicates(), early = s->rx->reordered();
   const bool taken = pci == PciType::kFlowControl ? s->tx->on_flow_control(f.data, f.len)
                                                    : s->rx->on_frame(f.data, f.len, now);
   if (!taken) ++counters_.frames_ignored;
   counters_.duplicate_frames += s->rx->duplicates() - dups;
+  counters_.reordered_frames += s->rx->reordered() - early;
   return true;
 }
 

@@ -153,6 +153,9 @@ class Receiver {
   // Consecutive frames dropped as exact repeats of the one before (same SN, same bytes): the bus
   // delivered a frame twice (CAN's double reception after a late error frame), nothing was lost.
   uint32_t duplicates() const { return duplicates_; }
+  // Consecutive frames that arrived one place early (SN + 1 before SN: the bus reordered two frames),
+  // held and taken after the one they overtook (session 5; ISO 15765-2 would abort with N_WRONG_SN).
+  uint32_t reordered() const { return reordered_; }
   // The completed message, held until release(); nullptr when there is none.
   const uint8_t* message(size_t* len) const;
   void release();
@@ -165,6 +168,7 @@ class Receiver {
   void take_first(const uint8_t* data, size_t can_dl, size_t ff_dl, size_t off, TimeUs now);
   void park(const uint8_t* data, size_t can_dl, TimeUs now);
   void unpark(TimeUs now);
+  void take_consecutive(const uint8_t* data, size_t can_dl, TimeUs now);
 
   struct End {
     NResult result = NResult::kOk;
@@ -184,6 +188,11 @@ class Receiver {
   size_t last_cf_bytes_ = 0;  // payload bytes the last CF added (0: none since the FF)
   size_t last_cf_dl_ = 0;
   uint32_t duplicates_ = 0;
+  uint32_t reordered_ = 0;
+  // One CF that came one place early, waiting for the CF it overtook.
+  bool early_held_ = false;
+  uint8_t early_frame_[64] = {};
+  size_t early_len_ = 0;
   uint8_t in_block_ = 0;
   TimeUs due_since_ = 0;  // when the owed FC became due (N_Ar)
   TimeUs cf_deadline_ = 0;
@@ -226,6 +235,7 @@ struct Counters {
   uint64_t messages_received = 0;
   uint64_t no_peer_slot = 0;     // frames or sends for a peer beyond kMaxPeers
   uint64_t duplicate_frames = 0; // consecutive frames received twice in a row, dropped (Receiver::duplicates)
+  uint64_t reordered_frames = 0; // consecutive frames one place early, held and taken in order (Receiver::reordered)
   uint64_t events_lost = 0;      // events dropped because the event queue was full
   uint64_t results[kNResultCount] = {};  // ended transfers by N_Result (both directions)
 };

@@ -458,7 +458,7 @@ TEST(IsoTpReceiver, WrongSequenceNumberAborts) {
   ep.on_frame(peer_frame({0x10, 20, 0, 0, 0, 0, 0, 0}), 0);
   ep.step(0, port);
   port.take();
-  ep.on_frame(peer_frame({0x22, 0, 0, 0, 0, 0, 0, 0}), 1);  // expected SN 1
+  ep.on_frame(peer_frame({0x23, 0, 0, 0, 0, 0, 0, 0}), 1);  // expected SN 1 (SN 2 would be held: below)
   ep.step(1, port);
   EXPECT_TRUE(port.take().empty());
   auto ev = events(ep);
@@ -501,6 +501,76 @@ TEST(IsoTpReceiver, AnExactRepeatOfTheLastConsecutiveFrameIsDropped) {
   EXPECT_EQ(ev.back().result, NResult::kWrongSn);
   EXPECT_EQ(ep.counters().duplicate_frames, 1u);
   EXPECT_FALSE(ep.next_message(m));
+}
+
+// Session 5: the bus swaps two consecutive frames (reordering within its window): the early one is
+// held for the one it overtook and the message completes. Two frames early, or a second early frame
+// while one is held, still abort with N_WRONG_SN; a frame lost (not reordered) still ends the transfer
+// at the next one; nothing is sent that would not be sent otherwise.
+TEST(IsoTpReceiver, AConsecutiveFrameOvertakenByTheNextIsHeldAndTakenInOrder) {
+  Endpoint<1, 256> ep(kUs, classic());
+  FakePort port;
+  ep.on_frame(peer_frame({0x10, 27, 1, 2, 3, 4, 5, 6}), 0);
+  ep.step(0, port);
+  port.take();
+  ep.on_frame(peer_frame({0x22, 14, 15, 16, 17, 18, 19, 20}), 1);  // SN 2 before SN 1
+  ep.on_frame(peer_frame({0x22, 14, 15, 16, 17, 18, 19, 20}), 1);  // and its bus duplicate
+  ep.on_frame(peer_frame({0x21, 7, 8, 9, 10, 11, 12, 13}), 2);
+  ep.on_frame(peer_frame({0x23, 21, 22, 23, 24, 25, 26, 27}), 3);
+  ep.step(3, port);
+  EXPECT_TRUE(port.take().empty());
+  EXPECT_EQ(ep.counters().reordered_frames, 1u);
+  EXPECT_EQ(ep.counters().duplicate_frames, 1u);
+  RxMessage m;
+  ASSERT_TRUE(ep.next_message(m));
+  ASSERT_EQ(m.size, 27u);
+  for (size_t i = 0; i < 27; ++i) EXPECT_EQ(m.data[i], i + 1);
+  ep.release(m.peer);
+  EXPECT_EQ(events(ep).size(), 1u);  // the one kOk
+
+  // The last CF overtaking the one before it: held, and the message completes with both.
+  ep.on_frame(peer_frame({0x10, 20, 1, 2, 3, 4, 5, 6}), 10);
+  ep.step(10, port);
+  port.take();
+  ep.on_frame(peer_frame({0x22, 14, 15, 16, 17, 18, 19, 20}), 11);
+  ep.on_frame(peer_frame({0x21, 7, 8, 9, 10, 11, 12, 13}), 11);
+  ep.step(11, port);
+  ASSERT_TRUE(ep.next_message(m));
+  EXPECT_EQ(m.size, 20u);
+  EXPECT_EQ(m.data[19], 20);
+  ep.release(m.peer);
+  events(ep);
+
+  // A lost CF (SN 1 never comes): the held SN 2 and then SN 3 end it with N_WRONG_SN.
+  ep.on_frame(peer_frame({0x10, 27, 1, 2, 3, 4, 5, 6}), 20);
+  ep.step(20, port);
+  port.take();
+  ep.on_frame(peer_frame({0x22, 14, 15, 16, 17, 18, 19, 20}), 21);
+  ep.on_frame(peer_frame({0x23, 21, 22, 23, 24, 25, 26, 27}), 22);
+  ep.step(22, port);
+  auto ev = events(ep);
+  ASSERT_EQ(ev.size(), 1u);
+  EXPECT_EQ(ev[0].result, NResult::kWrongSn);
+  EXPECT_FALSE(ep.next_message(m));
+  EXPECT_EQ(ep.counters().reordered_frames, 2u);
+}
+
+// With a block size the receiver never holds a frame beyond the block (the sender waits for flow
+// control there: such a frame cannot be ours).
+TEST(IsoTpReceiver, AnEarlyFrameBeyondTheBlockAborts) {
+  Config c = classic();
+  c.block_size = 2;
+  Endpoint<1, 256> ep(kUs, c);
+  FakePort port;
+  ep.on_frame(peer_frame({0x10, 40, 1, 2, 3, 4, 5, 6}), 0);
+  ep.step(0, port);
+  port.take();
+  ep.on_frame(peer_frame({0x21, 7, 8, 9, 10, 11, 12, 13}), 1);
+  ep.on_frame(peer_frame({0x23, 0, 0, 0, 0, 0, 0, 0}), 2);  // SN 3: beyond the block of 2
+  ep.step(2, port);
+  auto ev = events(ep);
+  ASSERT_EQ(ev.size(), 1u);
+  EXPECT_EQ(ev[0].result, NResult::kWrongSn);
 }
 
 TEST(IsoTpReceiver, NcrTimeout) {
