@@ -253,7 +253,7 @@ struct ChunkDelivery {
 };
 
 ChunkDelivery deliver_keyframes(double loss, bool acknowledge, uint32_t seed, uint16_t points_per_chunk = 0,
-                                TimeUs n_bs_us = 0, int rounds = -1) {
+                                TimeUs n_bs_us = 0, int rounds = -1, TimeUs ack_timeout_us = 0) {
   bus::MemBusConfig bc;
   bc.faults.loss_probability = loss;
   bc.faults.seed = seed;
@@ -272,6 +272,7 @@ ChunkDelivery deliver_keyframes(double loss, bool acknowledge, uint32_t seed, ui
   if (points_per_chunk != 0) cfg.link.points_per_chunk = points_per_chunk;
   if (n_bs_us != 0) cfg.link.isotp_n_bs_us = static_cast<uint32_t>(n_bs_us);
   if (rounds >= 0) cfg.link.chunk_resend_rounds = static_cast<uint8_t>(rounds);
+  if (ack_timeout_us != 0) cfg.link.chunk_ack_timeout_us = ack_timeout_us;
   EXPECT_EQ(agent->init(cfg, 0), Status::kOk);
   const auto scan = room_scan();
   Pose3f pose;
@@ -351,17 +352,20 @@ TEST(FirmwareServerLink, MeasureChunkDelivery) {
     for (uint16_t ppc : {160, 120, 80}) {
       for (TimeUs nbs : {250'000, 100'000, 50'000}) {
         for (int rounds : {0, 3, 6}) {
-          ChunkDelivery sum;
-          for (uint32_t seed : {3u, 4u, 5u}) {
-            const ChunkDelivery d = deliver_keyframes(loss, rounds > 0, seed, ppc, nbs, rounds);
-            sum.points_share += d.points_share / 3;
-            sum.complete_share += d.complete_share / 3;
-            sum.frames += d.frames / 3;
-            sum.resent += d.resent / 3;
+          for (TimeUs ack_us : {100'000, 50'000}) {
+            if (rounds == 0 && ack_us != 100'000) continue;
+            ChunkDelivery sum;
+            for (uint32_t seed : {3u, 4u, 5u}) {
+              const ChunkDelivery d = deliver_keyframes(loss, rounds > 0, seed, ppc, nbs, rounds, ack_us);
+              sum.points_share += d.points_share / 3;
+              sum.complete_share += d.complete_share / 3;
+              sum.frames += d.frames / 3;
+              sum.resent += d.resent / 3;
+            }
+            std::printf("loss %.2f ppc %3u nbs %3u ms rounds %d ack %3u ms: points %.3f complete %.3f frames %lu resent %u\n",
+                        loss, unsigned(ppc), unsigned(nbs / 1000), rounds, unsigned(ack_us / 1000), sum.points_share,
+                        sum.complete_share, static_cast<unsigned long>(sum.frames), sum.resent);
           }
-          std::printf("loss %.2f ppc %3u nbs %3u ms rounds %d: points %.3f complete %.3f frames %lu resent %u\n", loss,
-                      unsigned(ppc), unsigned(nbs / 1000), rounds, sum.points_share, sum.complete_share,
-                      static_cast<unsigned long>(sum.frames), sum.resent);
         }
       }
     }
