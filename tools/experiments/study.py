@@ -72,6 +72,10 @@ def fault_figures(r):
         "merged_again": sum(1 for x in reboots if isinstance(x, dict) and x.get("merged_again_s") is not None),
         "merged_again_wrong": sum(1 for x in reboots if isinstance(x, dict) and x.get("merged_again_wrong") is True),
         "remerge_after_s": [x["remerge_after_s"] for x in reboots if isinstance(x, dict) and _num(x.get("remerge_after_s")) is not None],
+        # Session 5: keyframes that reached the server whole or partial, and chunks the agents re-sent.
+        "keyframes_complete": _num(fr.get("server_keyframes_complete")),
+        "keyframes_partial": _num(fr.get("server_keyframes_partial")),
+        "chunks_resent": _num(fr.get("firmware_chunks_resent")),
     }
 
 
@@ -113,7 +117,7 @@ def study_table(variant_cells, variants, worlds, agents, strategies, level_pct, 
     if faults:
         head += ["frames lost", "paths delivered / sent", "rejected (CRC, malformed)", "refused (agent not started)",
                  "corrupt paths acted on", "watchdog stops", "reboots rejoined", "rejoin after (s)",
-                 "merged again", "re-merge after (s)"]
+                 "merged again", "re-merge after (s)", "keyframes whole / partial", "chunks re-sent"]
     lines = [_row(head), _row(["---"] * len(head))]
     for w in worlds:
         for n in agents:
@@ -136,7 +140,9 @@ def study_table(variant_cells, variants, worlds, agents, strategies, level_pct, 
                                 (f"{_sum(c, 'merged_again')}/{reboots}" + (f" ({_sum(c, 'merged_again_wrong')} wrong)"
                                                                             if _sum(c, 'merged_again_wrong') else ""))
                                 if reboots else "-",
-                                tables.fmt(aggregate.mean_sd(remerge)) if remerge else "-"]
+                                tables.fmt(aggregate.mean_sd(remerge)) if remerge else "-",
+                                f"{_sum(c, 'keyframes_complete')} / {_sum(c, 'keyframes_partial')}",
+                                str(_sum(c, "chunks_resent"))]
                     lines.append(_row(row))
     return "\n".join(lines) + "\n"
 
