@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <limits>
 #include <map>
 #include <numbers>
 #include <set>
@@ -413,16 +414,28 @@ struct MergeEngine::Impl {
     const Segment& sa = *store.segment(c.a);
     const Segment& sb = *store.segment(c.b);
     const double sector = 2.0 * std::numbers::pi / cfg.descriptor.sectors;
+    const double r2 = cfg.contradiction_radius_m * cfg.contradiction_radius_m;
     for (size_t k = 0; k < sb.keyframes.size(); ++k) {
       if (c.matched_b.count(k)) continue;
       const Eigen::Isometry3d T_Aa_Sk = c.T_Aa_Ab * sb.keyframes[k].T_A_S;
-      const size_t j = nearest_keyframe(sa, T_Aa_Sk.translation());
-      if (j >= sa.keyframes.size() || c.matched_a.count(j)) continue;
-      if ((sa.keyframes[j].position_A() - T_Aa_Sk.translation()).norm() > cfg.contradiction_radius_m) continue;
-      const int prior = static_cast<int>(std::lround(yaw_of(sa.keyframes[j].T_A_S.inverse() * T_Aa_Sk) / sector));
-      const ScanContextMatch m = compare(data.at(c.b).descriptors[k], data.at(c.a).descriptors[j], prior, 3);
-      if (m.distance < cfg.match_distance) ++out.agree;
-      if (m.distance >= cfg.contradiction_distance) ++out.disagree;
+      // Judged against every keyframe of a that T places within the radius, not only the nearest: T is a
+      // few tenths of a metre off away from the overlap, so the nearest by T need not be the nearest in
+      // truth (a HIL run's true T, 0.59 m off, was rejected on pairs 1.3-1.4 m apart in truth). A place
+      // contradicts T only when nothing a saw there looks like it.
+      double best = std::numeric_limits<double>::infinity();
+      bool near_matched = false;
+      for (size_t j = 0; j < sa.keyframes.size(); ++j) {
+        if ((sa.keyframes[j].position_A() - T_Aa_Sk.translation()).squaredNorm() > r2) continue;
+        if (c.matched_a.count(j)) {
+          near_matched = true;
+          continue;
+        }
+        const int prior = static_cast<int>(std::lround(yaw_of(sa.keyframes[j].T_A_S.inverse() * T_Aa_Sk) / sector));
+        best = std::min(best, compare(data.at(c.b).descriptors[k], data.at(c.a).descriptors[j], prior, 3).distance);
+      }
+      if (near_matched || !std::isfinite(best)) continue;  // the overlap itself, or nothing of a there
+      if (best < cfg.match_distance) ++out.agree;
+      if (best >= cfg.contradiction_distance) ++out.disagree;
     }
     return out;
   }
