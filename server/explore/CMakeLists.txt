@@ -12,6 +12,7 @@ add_library(muitare_explore
   local/set_cover.cpp
   local/open_path_tsp.cpp
   local/local_planner.cpp
-  global/global_planner.cpp)
+  global/global_planner.cpp
+  progress/visit_ledger.cpp)
 target_include_directories(muitare_explore PUBLIC ${CMAKE_SOURCE_DIR})
 target_link_libraries(muitare_explore PUBLIC Eigen3::Eigen muitare_routing)

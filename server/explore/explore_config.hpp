@@ -7,6 +7,18 @@
 
 namespace muitare::explore {
 
+// How targets and cells are judged done (docs/explore.md).
+enum class CompletionRule {
+  // Session 4 (the default): what the agent's current pose sees is given up; a cell wholly in a local horizon
+  // with nothing coverable, or a far cell whose approach node the agent's pose reached with nothing coverable,
+  // is exhausted as a whole.
+  kCellExhaustion,
+  // Session 5 (experimental, not yet better in the sweep): targets given up only after target_attempts scans
+  // from viewpoints chosen for them (progress/visit_ledger.hpp), cells never exhausted as a whole; given-up
+  // frontiers leave their cell; the local path hands over at the first anchor; see docs/explore.md.
+  kTargetVisits,
+};
+
 // What the agents do once no exploring cell is left.
 enum class CompletionBehaviour {
   kReturnToStart,  // plan a path back to the first pose each agent was given, then report done
@@ -84,6 +96,18 @@ struct ExploreConfig {
   uint64_t seed = 1;                  // all randomness (set cover, routing) derives from this
 
   // --- Replanning and completion -------------------------------------------------------------------------
+  // kTargetVisits (progress/visit_ledger.hpp, docs/explore.md "session 5"): a target is given up only
+  // after it was tried, i.e. target_attempts scans taken within visit_tolerance_m of viewpoints chosen to
+  // resolve it left it unresolved; an agent standing at such a point that long without a scan counts as
+  // there (a standing robot sends no keyframe).
+  CompletionRule completion_rule = CompletionRule::kCellExhaustion;
+  int target_attempts = 2;
+  double visit_tolerance_m = 1.5;
+  double scan_wait_s = 4.0;
+  // Targets that no viewpoint on the reachable ground sees: given up in a cell once an agent visited its
+  // anchor (those in that agent's horizon), the rest of a visited cell after every agent was idle of better
+  // work (no viewpoint for anyone) this long.
+  double idle_give_up_s = 10.0;
   double replan_period_s = 1.0;  // the caller should call plan() this often, and on events (merge, path end)
   CompletionBehaviour on_complete = CompletionBehaviour::kReturnToStart;
   double arrival_radius_m = 1.5;  // within this of its start an agent that returns is done

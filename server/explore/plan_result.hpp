@@ -53,11 +53,21 @@ struct PlanResult {
   int cells_unexplored = 0, cells_exploring = 0, cells_explored = 0;
   int cells_unreachable = 0;  // exploring cells no agent of the sub-map can reach now (not yet abandoned)
   // Why cells stopped exploring without being covered, counted since the planner was made (each cell once):
-  int cells_exhausted_in_horizon = 0;    // an agent reached ground in it and nothing there was coverable
-  int cells_exhausted_at_approach = 0;   // no ground near it; an agent stood at its approach node, nothing coverable
+  // kCellExhaustion: an agent reached ground in it and nothing there was coverable / no ground near it, an
+  // agent stood at its approach node, nothing coverable. kTargetVisits: explored after target_attempts tries
+  // of its targets / when its leftovers were given up with every agent idle.
+  int cells_exhausted_in_horizon = 0;
+  int cells_exhausted_at_approach = 0;
   int cells_abandoned_unreachable = 0;   // unreachable for cell_unreachable_abandon_s
   int voxels_above_reach = 0;            // uncovered surface voxels higher than the lidar can ever cover from the
                                          // ground near them (range and vertical FOV), given up
+  // kTargetVisits: the completion rule's verdicts on targets (uncovered surface voxels and ground frontiers), since the
+  // planner was made: given up after target_attempts scans from viewpoints chosen for them; seen by no
+  // reachable viewpoint when an agent visited their cell's anchor; left in a visited cell with every agent
+  // idle for idle_give_up_s. Visits judged by a scan taken there / by standing there (no scan came).
+  int targets_given_up_tried = 0, targets_given_up_unseeable = 0, targets_given_up_idle = 0;
+  int visits_by_scan = 0, visits_standing = 0;
+  int visits_pending = 0;     // now: points agents stand at that wait for their scan (completion waits)
   std::string message;        // a reason when something was degraded (empty map, no agent, ...)
 };
 

@@ -21,7 +21,7 @@ double ms_since(std::chrono::steady_clock::time_point t0) {
 constexpr double kGroundBelowPose = 2.5;
 constexpr double kGroundAbovePose = 0.5;
 constexpr int kGroundSearchCells = 2;
-// An agent this close to the approach node of a cell without reachable ground counts as arrived there.
+// Session-4 rule: an agent this close to the approach node of a cell without reachable ground counts as there.
 constexpr float kFarAnchorArrivalM = 3.0f;
 // A teammate's body reaches this far below its pose (the pose may be its base or its sensor).
 constexpr float kTeammateBelowPoseM = 0.6f;
@@ -42,8 +42,17 @@ const char* to_string(AgentStatus s) {
 
 const char* to_string(PlanMode m) { return m == PlanMode::kCooperative ? "cooperative" : "independent"; }
 
+namespace {
+VisitLedgerConfig ledger_config(const ExploreConfig& c) {
+  VisitLedgerConfig l;
+  l.tolerance_m = c.visit_tolerance_m;
+  l.scan_wait_s = c.scan_wait_s;
+  return l;
+}
+}  // namespace
+
 SubmapPlanner::SubmapPlanner(const ExploreConfig& config)
-    : config_(config), world_(std::make_unique<WorldModel>(config)) {}
+    : config_(config), world_(std::make_unique<WorldModel>(config)), ledger_(ledger_config(config)) {}
 SubmapPlanner::~SubmapPlanner() = default;
 SubmapPlanner::SubmapPlanner(SubmapPlanner&&) noexcept = default;
 SubmapPlanner& SubmapPlanner::operator=(SubmapPlanner&&) noexcept = default;
@@ -65,6 +74,9 @@ void SubmapPlanner::add_scan(AgentId agent, const Eigen::Isometry3d& T_M_S, std:
   T_G_S.linear() = R_G_M_ * T_M_S.linear();
   T_G_S.translation() = R_G_M_ * T_M_S.translation();
   dropped_points_ += world_->add_scan(T_G_S, points_S);
+  // The scan's origin judges the viewpoints chosen there (keyframe pose, not the pose that runs ahead).
+  if (config_.completion_rule == CompletionRule::kTargetVisits)
+    ledger_.add_scan(agent, (T_G_S.translation() - Eigen::Vector3d(0, 0, world_->sensor_height_m())).cast<float>());
 }
 
 void SubmapPlanner::set_agent_pose(AgentId agent, const Eigen::Isometry3d& T_M_A) {
@@ -180,6 +192,45 @@ void SubmapPlanner::give_up_above_reach(const NavGraph& nav, const Roadmap& road
   verdicts_.voxels_above_reach += static_cast<int>(give_up.size());
 }
 
+bool SubmapPlanner::resolved(const TargetRef& t) const {
+  if (t.frontier) return !world_->frontier_live(t.key);
+  return t.key >= world_->voxels().size() || world_->voxels()[t.key].resolved();
+}
+
+int SubmapPlanner::give_up(const std::vector<TargetRef>& targets, int* cells_explored) {
+  std::vector<uint64_t> cells;
+  std::vector<TargetRef> live;
+  const double res = config_.column_size_m;
+  for (const TargetRef& t : targets) {
+    if (resolved(t)) continue;
+    live.push_back(t);
+    if (!t.frontier) {
+      cells.push_back(world_->voxels()[t.key].cell);
+    } else {
+      const Index3 k = unpack_key(t.key);
+      if (const WorldModel::Column* c = world_->column(k.x, k.y))
+        for (const WorldModel::GroundLevel& g : c->ground)
+          if (world_->frontier_key(k.x, k.y, g.z) == t.key)
+            cells.push_back(world_->cell_key(Eigen::Vector3d((k.x + 0.5) * res, (k.y + 0.5) * res, g.z)));
+    }
+  }
+  std::sort(cells.begin(), cells.end());
+  cells.erase(std::unique(cells.begin(), cells.end()), cells.end());
+  auto exploring = [&](uint64_t c) {
+    auto it = world_->cells().find(c);
+    return it != world_->cells().end() && cell_state(it->second, config_) == CellState::kExploring;
+  };
+  std::vector<char> before(cells.size());
+  for (size_t i = 0; i < cells.size(); ++i) before[i] = exploring(cells[i]);
+  for (const TargetRef& t : live) {
+    if (t.frontier) world_->give_up_frontier(t.key);
+    else world_->give_up_voxel(static_cast<uint32_t>(t.key));
+  }
+  for (size_t i = 0; i < cells.size(); ++i)
+    if (before[i] && !exploring(cells[i])) ++*cells_explored;
+  return static_cast<int>(live.size());
+}
+
 PlanResult SubmapPlanner::plan(double now_s, std::span<const AgentId> agent_ids, PlanMode mode) {
   PlanResult result;
   last_plan_s_ = now_s;
@@ -231,6 +282,22 @@ PlanResult SubmapPlanner::plan(double now_s, std::span<const AgentId> agent_ids,
     give_up_above_reach(nav, roadmap, nodes);
   }
 
+  // Visits since the last plan, judged on the scans now in the map: each unresolved target a visited
+  // viewpoint was chosen for has had one more try; after target_attempts it is given up.
+  std::map<AgentId, Eigen::Vector3f> agent_ground;
+  for (size_t i : active) agent_ground[agent_ids[i]] = nav.graph.pos[agent_node[i]];
+  const bool by_visits = config_.completion_rule == CompletionRule::kTargetVisits;
+  VisitLedger::Judged judged;
+  if (by_visits) judged = ledger_.judge(now_s, agent_ground);
+  verdicts_.visits_by_scan += judged.by_scan;
+  verdicts_.visits_standing += judged.standing;
+  {
+    std::vector<TargetRef> exhausted;
+    for (const TargetRef& t : judged.tried)
+      if (!resolved(t) && ledger_.count_attempt(t) >= std::max(1, config_.target_attempts)) exhausted.push_back(t);
+    verdicts_.given_up_tried += give_up(exhausted, &verdicts_.exhausted_in_horizon);
+  }
+
   // Global planner.
   const auto t_global = std::chrono::steady_clock::now();
   GlobalPlanRequest greq;
@@ -241,6 +308,8 @@ PlanResult SubmapPlanner::plan(double now_s, std::span<const AgentId> agent_ids,
     auto it = last_routes_.find(agent_ids[i]);
     greq.warm_start.push_back(it == last_routes_.end() ? std::vector<uint64_t>{} : it->second);
   }
+  if (by_visits)
+    greq.settled = [&](uint64_t cell, const Eigen::Vector3f& anchor) { return ledger_.cell_visited_at(cell, anchor); };
   GlobalPlanner global(config_);
   const GlobalPlan gplan = global.plan(*world_, nav, roadmap, greq);
   result.global_ms = ms_since(t_global);
@@ -259,6 +328,8 @@ PlanResult SubmapPlanner::plan(double now_s, std::span<const AgentId> agent_ids,
     LocalPlanRequest lreq;
     lreq.agent_node = agent_node[i];
     lreq.global_path_nodes = gplan.path_nodes[a];
+    lreq.global_first_anchor_index = by_visits ? gplan.first_anchor_index[a] : -1;
+    lreq.judge_from_pose = !by_visits;
     lreq.seed = config_.seed * 7919 + plan_count_ * 131 + ap.agent;
     AgentState& st = agents_[ap.agent];
     if (st.has_committed &&
@@ -272,9 +343,16 @@ PlanResult SubmapPlanner::plan(double now_s, std::span<const AgentId> agent_ids,
       lreq.allowed_cells = &allowed;
     }
     lreq.has_committed = st.has_committed;
+    lreq.keep_committed = by_visits && st.has_committed &&
+                          ledger_.live_viewpoint(ap.agent, st.committed, [&](const TargetRef& t) { return resolved(t); });
     lreq.committed = st.committed;
     lplans[a] = local.plan(*world_, nav, lreq);
     const LocalPlan& lp = lplans[a];
+    if (by_visits) {
+      for (const LocalPlan::Viewpoint& vp : lp.chosen) ledger_.choose_viewpoint(ap.agent, nav.graph.pos[vp.node], vp.targets, now_s);
+      for (size_t c = 0; c < gplan.cells[a].size(); ++c)
+        ledger_.choose_anchor(ap.agent, nav.graph.pos[gplan.anchor_nodes[a][c]], gplan.cells[a][c], now_s);
+    }
     st.has_committed = lp.first_viewpoint >= 0;
     if (st.has_committed) st.committed = nav.graph.pos[lp.first_viewpoint];
     ap.local_ms = ms_since(t_local);
@@ -299,27 +377,69 @@ PlanResult SubmapPlanner::plan(double now_s, std::span<const AgentId> agent_ids,
     ap.status = busy ? AgentStatus::kExploring : AgentStatus::kWaiting;
     if (!busy) ap.path_M.clear(), ap.local_waypoints = 0;
   }
-  // A cell approached from afar (no reachable ground near it) is exhausted once an agent stands at its
-  // approach node and its local planner finds nothing coverable around it (no frontier that could lead
-  // nearer, nothing in view): nearer than that no agent can get with what the map shows. (Per cell instead:
-  // exhausted at once, since early on the nearest reachable node is where the agent stands; loop 58 %.)
+  // A visited cell anchor settles the cell: not routed again while its anchor stays where it is (the map did
+  // not grow towards it). What no viewpoint sees there is not given up at once (a room whose door is not in
+  // the map yet looks the same from outside), only with every agent idle of better work (below). (Settling
+  // only when the visitor had nothing coverable in the cell, or nothing at all for a far cell, and anchors
+  // judged by scans only: 10 of 30 in the sweep against 19, more stalls; docs/explore.md.)
+  for (const VisitLedger::Judged::Cell& vc : judged.cells) ledger_.settle(vc.cell, vc.anchor);
+  // What is left in visited cells (outside every horizon, or frontiers on ground nobody reaches) is given
+  // up once every agent has been idle of better work for idle_give_up_s.
+  if (by_visits) {
+    // Idle: no viewpoint for anyone, and every cell routed to anyone visited (its anchor reached): nothing an
+    // agent could still do would show more of what is left.
+    bool idle = true;
+    for (const LocalPlan& lp : lplans) idle = idle && lp.viewpoints == 0;
+    for (const std::vector<uint64_t>& route : gplan.cells)
+      for (uint64_t c : route) idle = idle && ledger_.cell_visited(c);
+    if (!idle) {
+      idle_since_s_ = -1;
+    } else if (idle_since_s_ < 0) {
+      idle_since_s_ = now_s;
+    } else if (now_s - idle_since_s_ >= config_.idle_give_up_s) {
+      idle_since_s_ = now_s;
+      std::vector<TargetRef> left;
+      for (const auto& [cell, visits] : ledger_.visited_cells()) {
+        auto it = world_->cells().find(cell);
+        if (it == world_->cells().end() || cell_state(it->second, config_) != CellState::kExploring) continue;
+        if (const std::vector<uint32_t>* ids = world_->cell_voxels(cell))
+          for (uint32_t id : *ids) left.push_back({false, id});
+      }
+      for (int v = 0; v < nav.graph.size(); ++v) {
+        if (!nav.frontier[v]) continue;
+        const uint64_t cell = world_->cell_key(nav.graph.pos[v].cast<double>());
+        auto it = world_->cells().find(cell);
+        if (!ledger_.cell_visited(cell) || it == world_->cells().end() ||
+            cell_state(it->second, config_) != CellState::kExploring)
+          continue;
+        left.push_back({true, world_->frontier_key(nav.ix[v], nav.iy[v], nav.graph.pos[v].z())});
+      }
+      verdicts_.given_up_idle += give_up(left, &verdicts_.exhausted_at_approach);
+    }
+  }
   auto exhaust = [&](uint64_t cell, int* counter) {
     auto it = world_->cells().find(cell);
     if (it == world_->cells().end() || it->second.exhausted) return;
     if (cell_state(it->second, config_) == CellState::kExploring) ++*counter;
     world_->mark_exhausted(cell);
   };
-  for (size_t f = 0; f < gplan.far_cells.size(); ++f) {
-    const Eigen::Vector3f anchor = nav.graph.pos[gplan.far_anchor_nodes[f]];
-    for (size_t a = 0; a < active.size(); ++a) {
-      if ((nav.graph.pos[agent_node[active[a]]] - anchor).norm() > kFarAnchorArrivalM) continue;
-      if (lplans[a].coverable == 0) exhaust(gplan.far_cells[f], &verdicts_.exhausted_at_approach);
+  if (!by_visits) {
+    // Session-4 rule. A cell approached from afar (no reachable ground near it) is exhausted once an agent
+    // stands at its approach node and its local planner finds nothing coverable around it (no frontier that
+    // could lead nearer, nothing in view): nearer than that no agent can get with what the map shows. (Per
+    // cell instead: exhausted at once, since early on the nearest reachable node is where the agent stands.)
+    for (size_t f = 0; f < gplan.far_cells.size(); ++f) {
+      const Eigen::Vector3f anchor = nav.graph.pos[gplan.far_anchor_nodes[f]];
+      for (size_t a = 0; a < active.size(); ++a) {
+        if ((nav.graph.pos[agent_node[active[a]]] - anchor).norm() > kFarAnchorArrivalM) continue;
+        if (lplans[a].coverable == 0) exhaust(gplan.far_cells[f], &verdicts_.exhausted_at_approach);
+      }
     }
-  }
-  for (const LocalPlan& lp : lplans) {
-    for (uint64_t c : lp.exhausted_cells) exhaust(c, &verdicts_.exhausted_in_horizon);
-    for (uint32_t v : lp.give_up_voxels) world_->give_up_voxel(v);
-    for (uint64_t f : lp.give_up_frontiers) world_->give_up_frontier(f);
+    for (const LocalPlan& lp : lplans) {
+      for (uint64_t c : lp.exhausted_cells) exhaust(c, &verdicts_.exhausted_in_horizon);
+      for (uint32_t v : lp.give_up_voxels) world_->give_up_voxel(v);
+      for (uint64_t f : lp.give_up_frontiers) world_->give_up_frontier(f);
+    }
   }
   // Cells no agent reaches at all: abandoned after cell_unreachable_abandon_s of it, until then they block
   // completion (a cell cut off for a moment, e.g. behind a teammate, is not given up).
@@ -342,9 +462,18 @@ PlanResult SubmapPlanner::plan(double now_s, std::span<const AgentId> agent_ids,
   result.cells_exhausted_at_approach = verdicts_.exhausted_at_approach;
   result.cells_abandoned_unreachable = verdicts_.abandoned_unreachable;
   result.voxels_above_reach = verdicts_.voxels_above_reach;
+  result.targets_given_up_tried = verdicts_.given_up_tried;
+  result.targets_given_up_unseeable = verdicts_.given_up_unseeable;
+  result.targets_given_up_idle = verdicts_.given_up_idle;
+  result.visits_by_scan = verdicts_.visits_by_scan;
+  result.visits_standing = verdicts_.visits_standing;
+  result.visits_pending = ledger_.pending(agent_ground);
 
-  // Completion: nothing routed, no local viewpoint anywhere, no cell waiting to be judged unreachable.
-  result.exploration_complete = !anything_to_do && !unreachable_pending;
+  // Completion: nothing routed, no local viewpoint anywhere, no cell waiting to be judged unreachable, and
+  // no agent standing at a point whose scan is still to come (it may show what the map lacks).
+  // Settled cells (visited, nothing coverable) block it until the idle rule gave up what is left in them.
+  result.exploration_complete =
+      !anything_to_do && !unreachable_pending && result.visits_pending == 0 && gplan.settled_cells == 0;
   if (result.exploration_complete) {
     for (size_t i : active) {
       AgentPlan& ap = result.agents[i];

@@ -19,6 +19,7 @@
 
 #include "server/explore/explore_config.hpp"
 #include "server/explore/plan_result.hpp"
+#include "server/explore/progress/visit_ledger.hpp"
 
 namespace muitare::explore {
 
@@ -85,8 +86,14 @@ class SubmapPlanner {
   std::map<uint64_t, double> unreachable_since_;          // exploring cells no agent reaches: since when (now_s)
   struct CellVerdicts {                                   // see PlanResult::cells_exhausted_in_horizon etc.
     int exhausted_in_horizon = 0, exhausted_at_approach = 0, abandoned_unreachable = 0, voxels_above_reach = 0;
+    int given_up_tried = 0, given_up_unseeable = 0, given_up_idle = 0, visits_by_scan = 0, visits_standing = 0;
   };
   CellVerdicts verdicts_;
+  VisitLedger ledger_;
+  double idle_since_s_ = -1;  // every agent without a viewpoint since (-1: someone has one)
+  bool resolved(const TargetRef& t) const;
+  // Gives up targets; returns how many were not resolved before. *cells_explored: cells that stopped exploring.
+  int give_up(const std::vector<TargetRef>& targets, int* cells_explored);
   // Per plan: gives up surface the lidar can never cover from the ground the agents reach near it.
   void give_up_above_reach(const NavGraph& nav, const Roadmap& roadmap, std::span<const int> agent_nodes);
   size_t dropped_points_ = 0;

@@ -33,6 +33,8 @@ GlobalPlan GlobalPlanner::plan(const WorldModel& world, const NavGraph& nav, con
   out.cells.resize(K);
   out.path_nodes.resize(K);
   out.cost.assign(K, 0.0);
+  out.anchor_nodes.resize(K);
+  out.first_anchor_index.assign(K, -1);
   if (K == 0) {
     out.message = "no agents";
     return out;
@@ -112,8 +114,7 @@ GlobalPlan GlobalPlanner::plan(const WorldModel& world, const NavGraph& nav, con
     if (best < 0) {
       // No reachable ground in or beside the cell (yet): approach it at the reachable roadmap node nearest to
       // it (height weighted, so the same floor is preferred). The ground towards it is often only unobserved
-      // (lidar rings far apart), and once an agent stands at that node with nothing coverable in the cell,
-      // the caller marks it exhausted; ignoring such cells would declare completion with space unseen.
+      // (lidar rings far apart); ignoring such cells would declare completion with space unseen.
       double best_far = 1e300;
       for (int v : reachable_nodes) {
         const Eigen::Vector3d p = road.pos[v].cast<double>();
@@ -129,6 +130,11 @@ GlobalPlan GlobalPlanner::plan(const WorldModel& world, const NavGraph& nav, con
     if (best < 0) {
       ++out.unreachable_cells;
       out.unreachable_cell_keys.push_back(key);
+      out.unassigned_cells.push_back(key);
+      continue;
+    }
+    if (req.settled && req.settled(key, nav.graph.pos[rm.fine_rep[best]])) {
+      ++out.settled_cells;
       out.unassigned_cells.push_back(key);
       continue;
     }
@@ -279,7 +285,10 @@ GlobalPlan GlobalPlanner::plan(const WorldModel& world, const NavGraph& nav, con
       for (int v = node[to]; v >= 0 && v != node[from]; v = parents[from][v]) leg.push_back(v);
       std::reverse(leg.begin(), leg.end());
       for (int v : leg) path.push_back(rm.fine_rep[v]);
+      if (path.empty()) path.push_back(rm.fine_rep[node[to]]);
+      if (out.first_anchor_index[k] < 0) out.first_anchor_index[k] = static_cast<int>(path.size()) - 1;
       out.cells[k].push_back(cells[c]);
+      out.anchor_nodes[k].push_back(rm.fine_rep[node[to]]);
       from = to;
     }
   }

@@ -6,6 +6,7 @@
 
 #include <Eigen/Core>
 #include <cstdint>
+#include <functional>
 #include <map>
 #include <string>
 #include <vector>
@@ -26,6 +27,9 @@ struct GlobalPlanRequest {
   // ground it reaches (a room behind a wall, its door beyond the path region) is then never led into, which
   // made mTARE declare completion at 53-90 % in rooms/loop.
   bool route_cells_in_horizon = true;
+  // Cells settled at their anchor (an agent visited it, and the anchor has not moved since): not routed again,
+  // left to the local planners and, once every agent is idle, to the completion rule (SubmapPlanner).
+  std::function<bool(uint64_t cell, const Eigen::Vector3f& anchor)> settled;
 };
 
 struct GlobalPlan {
@@ -33,14 +37,16 @@ struct GlobalPlan {
   std::vector<std::vector<int>> path_nodes;   // per agent: traversability nodes (roadmap representatives),
                                               // from the agent through its cells' anchors
   std::vector<double> cost;                   // per agent: roadmap length of its route
+  std::vector<std::vector<int>> anchor_nodes; // per agent: each routed cell's anchor (traversability node), as cells
+  std::vector<int> first_anchor_index;        // per agent: index in path_nodes of its first cell's anchor (-1: none)
   int routed_cells = 0;       // exploring cells handed to the routing
   std::vector<uint64_t> unassigned_cells;  // exploring cells not given to any agent (sorted)
   int local_cells = 0;        // exploring cells left to the local planners (inside a horizon)
   int unreachable_cells = 0;  // exploring cells no agent can reach (no reachable roadmap node at all)
+  int settled_cells = 0;      // exploring cells not routed because they are settled (GlobalPlanRequest::settled)
   std::vector<uint64_t> unreachable_cell_keys;  // those cells (sorted)
   // Routed cells without reachable ground in or beside them, approached at the nearest reachable node
-  // (far_anchor_nodes, traversability node ids, same order); the caller exhausts one once an agent stands
-  // there and still cannot cover anything in it.
+  // (far_anchor_nodes, traversability node ids, same order).
   std::vector<uint64_t> far_cells;
   std::vector<int> far_anchor_nodes;
   std::string message;

@@ -3,7 +3,6 @@
 #include <algorithm>
 #include <cmath>
 #include <random>
-#include <unordered_map>
 
 #include "server/explore/local/occlusion_grid.hpp"
 #include "server/explore/local/open_path_tsp.hpp"
@@ -36,6 +35,8 @@ LocalPlan LocalPlanner::plan(const WorldModel& world, const NavGraph& nav, const
                              static_cast<float>(cfg.local_horizon_half_xy_m),
                              static_cast<float>(cfg.local_horizon_half_z_m));
   const Eigen::Vector3f lo = agent - half, hi = agent + half;
+  out.horizon_lo = lo;
+  out.horizon_hi = hi;
 
   // 1. Reachable ground in the horizon (paths may use a margin around it).
   const Eigen::Vector3f margin(static_cast<float>(cfg.local_path_margin_m), static_cast<float>(cfg.local_path_margin_m), 0);
@@ -93,7 +94,9 @@ LocalPlan LocalPlanner::plan(const WorldModel& world, const NavGraph& nav, const
   const float vres = static_cast<float>(cfg.voxel_size_m);
   std::vector<std::vector<int>> sees(cand.size());
   std::vector<char> coverable(targets.size(), 0);
-  for (size_t c = 0; c < cand.size(); ++c) {
+  // kTargetVisits: the agent's own position (candidate 0) is no viewpoint: what it should see there is judged
+  // by the scan it sends from there (VisitLedger), not by its pose, which runs ahead of the map (cause 2).
+  for (size_t c = req.judge_from_pose ? 0 : 1; c < cand.size(); ++c) {
     const Eigen::Vector3f s = g.pos[cand[c]] + Eigen::Vector3f(0, 0, sensor_h);
     for (size_t t = 0; t < targets.size(); ++t) {
       const Eigen::Vector3f d = targets[t].p - s;
@@ -106,16 +109,18 @@ LocalPlan LocalPlanner::plan(const WorldModel& world, const NavGraph& nav, const
       coverable[t] = 1;
     }
   }
-  // What the agent's own position sees should already be covered by its scans; what is not, is given up.
-  for (int t : sees[0]) {
-    coverable[t] = 0;
-    if (targets[t].frontier) {
-      out.give_up_frontiers.push_back(targets[t].frontier_key);
-    } else {
-      out.give_up_voxels.push_back(targets[t].voxel);
+  if (req.judge_from_pose) {
+    // What the agent's own position sees should already be covered by its scans; what is not, is given up.
+    for (int t : sees[0]) {
+      coverable[t] = 0;
+      if (targets[t].frontier) {
+        out.give_up_frontiers.push_back(targets[t].frontier_key);
+      } else {
+        out.give_up_voxels.push_back(targets[t].voxel);
+      }
     }
+    sees[0].clear();
   }
-  sees[0].clear();
   // A target only a viewpoint of too little total gain sees is not worth a visit: not coverable either.
   {
     std::vector<char> worth(targets.size(), 0);
@@ -137,16 +142,16 @@ LocalPlan LocalPlanner::plan(const WorldModel& world, const NavGraph& nav, const
   }
 
   std::sort(out.coverable_voxels.begin(), out.coverable_voxels.end());
-  // Cells wholly in the horizon (in xy, and at the agent's level) with nothing coverable are exhausted.
-  {
-    std::unordered_map<uint64_t, char> cell_has_coverable;
-    for (size_t t = 0; t < targets.size(); ++t) {
-      cell_has_coverable[targets[t].cell] |= coverable[t];
-      if (coverable[t]) out.coverable_cells.push_back(targets[t].cell);
-    }
-    std::sort(out.coverable_cells.begin(), out.coverable_cells.end());
-    out.coverable_cells.erase(std::unique(out.coverable_cells.begin(), out.coverable_cells.end()),
-                              out.coverable_cells.end());
+  for (size_t t = 0; t < targets.size(); ++t) {
+    if (coverable[t] && targets[t].frontier) out.coverable_frontiers.push_back(targets[t].frontier_key);
+    if (coverable[t]) out.coverable_cells.push_back(targets[t].cell);
+    else out.unseeable.push_back({targets[t].cell, {targets[t].frontier, targets[t].frontier ? targets[t].frontier_key : targets[t].voxel}});
+  }
+  std::sort(out.coverable_cells.begin(), out.coverable_cells.end());
+  std::sort(out.coverable_frontiers.begin(), out.coverable_frontiers.end());
+  out.coverable_cells.erase(std::unique(out.coverable_cells.begin(), out.coverable_cells.end()), out.coverable_cells.end());
+  if (req.judge_from_pose) {
+    // Cells wholly in the horizon (in xy, and at the agent's level) with nothing coverable are exhausted.
     for (const auto& [key, counts] : world.cells()) {
       if (counts.exhausted) continue;
       const Index3 ci = unpack_key(key);
@@ -154,14 +159,13 @@ LocalPlan LocalPlanner::plan(const WorldModel& world, const NavGraph& nav, const
       const Eigen::Vector3d cmax = cmin + Eigen::Vector3d(cfg.cell_size_xy_m, cfg.cell_size_xy_m, cfg.cell_size_z_m);
       if (cmin.x() < lo.x() || cmin.y() < lo.y() || cmax.x() > hi.x() || cmax.y() > hi.y()) continue;
       if (cmax.z() < agent.z() - 1.0 || cmin.z() > agent.z() + cfg.clearance_m + 1.0) continue;
-      auto it = cell_has_coverable.find(key);
-      if (it == cell_has_coverable.end() || !it->second) out.exhausted_cells.push_back(key);
+      if (!std::binary_search(out.coverable_cells.begin(), out.coverable_cells.end(), key)) out.exhausted_cells.push_back(key);
     }
     std::sort(out.exhausted_cells.begin(), out.exhausted_cells.end());
   }
 
   // 5. Where the local path hands over to the global path: the last global waypoint before the global
-  // path first leaves the horizon, if it is reachable inside the horizon.
+  // path first leaves the horizon, if it is reachable inside the horizon, and never past the first anchor.
   int exit_node = -1;
   {
     const std::vector<int>& gp = req.global_path_nodes;
@@ -172,6 +176,8 @@ LocalPlan LocalPlanner::plan(const WorldModel& world, const NavGraph& nav, const
         break;
       }
     }
+    if (req.global_first_anchor_index >= 0)
+      first_out = std::min(first_out, static_cast<size_t>(req.global_first_anchor_index) + 1);
     for (size_t i = first_out; i-- > 0;) {
       if (search_.dist(gp[i]) < kInfCost) {
         exit_node = gp[i];
@@ -197,6 +203,25 @@ LocalPlan LocalPlanner::plan(const WorldModel& world, const NavGraph& nav, const
       if (gain >= std::max(1, cfg.min_viewpoint_gain)) {
         best_d = dc;
         best_c = static_cast<int>(c);
+      }
+    }
+    if (best_c < 0 && req.keep_committed) {
+      float bd = static_cast<float>(1.5 * cfg.viewpoint_spacing_m);
+      int best_v = -1;
+      for (int v : search_.reached()) {
+        const float dv = (g.pos[v] - req.committed).norm();
+        if (dv < bd) {
+          bd = dv;
+          best_v = v;
+        }
+      }
+      if (best_v >= 0 && best_v != req.agent_node) {
+        const auto it = std::find(cand.begin(), cand.end(), best_v);
+        best_c = static_cast<int>(it - cand.begin());
+        if (it == cand.end()) {
+          cand.push_back(best_v);
+          sees.emplace_back();
+        }
       }
     }
     if (best_c >= 0) forced.push_back(best_c);
@@ -260,6 +285,19 @@ LocalPlan LocalPlanner::plan(const WorldModel& world, const NavGraph& nav, const
     for (int j = 2; j < n; ++j) d[j] += 1e6;  // nodes[1] is the committed viewpoint: first
   const std::vector<int> order = solve_open_path(d, n, fixed_end);
   if (out.viewpoints > 0 && order.size() > 1) out.first_viewpoint = nodes[order[1]];
+  // The viewpoints in path order with the targets each was chosen for.
+  for (size_t k = 1; k < order.size(); ++k) {
+    const int node = nodes[order[k]];
+    if (fixed_end && order[k] == n - 1) continue;  // the hand-over node
+    const auto c = std::find_if(cand.begin(), cand.end(), [&](int v) { return v == node; });
+    if (c == cand.end()) continue;
+    LocalPlan::Viewpoint vp;
+    vp.node = node;
+    for (int t : sees[c - cand.begin()])
+      if (weight[t] > 0)
+        vp.targets.push_back({targets[t].frontier, targets[t].frontier ? targets[t].frontier_key : targets[t].voxel});
+    out.chosen.push_back(std::move(vp));
+  }
   out.path_nodes.push_back(req.agent_node);
   for (size_t k = 1; k < order.size(); ++k) {
     const std::vector<int>& leg = legs[order[k - 1]][order[k]];

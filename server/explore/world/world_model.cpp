@@ -22,7 +22,10 @@ constexpr float kStructureGapM = 0.3f;
 // Footprint: clearance beyond the robot's radius a node moves for (see place_footprint).
 constexpr float kFootprintMarginM = 0.15f;
 // How far into never-observed columns a frontier looks (see recompute_flags).
+// 2 m with the session-4 completion rule; 1.5 m with kTargetVisits, so that a gap the graph does not bridge
+// (more than 1 m) makes the rim a frontier (docs/explore.md, cause 3).
 constexpr double kFrontierDepthM = 2.0;
+constexpr double kFrontierDepthTargetVisitsM = 1.5;
 // Cell layers (floor_layers.hpp): a floor's layer starts this far under its ground (its slab, the ceiling
 // of the storey below seen from there, belongs to it); two floors are at least this far apart.
 constexpr double kLayerBelowFloorM = 0.5;
@@ -328,7 +331,7 @@ void WorldModel::recompute_flags(int ix, int iy, Column& c) {
   const float clear = static_cast<float>(config_.clearance_m);
   const double res = config_.column_size_m;
   // A frontier looks into kFrontierDepthM (at least 2 columns) of never-observed ground: not a ring gap.
-  const int depth = std::max(2, static_cast<int>(std::lround(kFrontierDepthM / res)));
+  const int depth = std::max(2, static_cast<int>(std::lround(frontier_depth_m() / res)));
   static constexpr int kDirs[4][2] = {{1, 0}, {-1, 0}, {0, 1}, {0, -1}};
   const float step = static_cast<float>(config_.max_step_m);
   for (GroundLevel& g : c.ground) {
@@ -388,9 +391,8 @@ void WorldModel::recompute_flags(int ix, int iy, Column& c) {
       log_change(ix, iy, c);
     }
     if (frontier != g.frontier) {
-      const Eigen::Vector3d p((ix + 0.5) * res, (iy + 0.5) * res, g.z);
-      cells_[cell_key(p)].frontiers += frontier ? 1 : -1;
       g.frontier = frontier;
+      count_frontier(ix, iy, g.z, frontier ? 1 : -1);
       log_change(ix, iy, c);
     }
   }
@@ -399,16 +401,13 @@ void WorldModel::recompute_flags(int ix, int iy, Column& c) {
 void WorldModel::update() {
   if (dirty_.empty()) return;
   const double res = config_.column_size_m;
-  const int reach = std::max(2, static_cast<int>(std::lround(kFrontierDepthM / res)));
+  const int reach = std::max(2, static_cast<int>(std::lround(frontier_depth_m() / res)));
   // 1. Ground levels of the touched columns (their frontier flags leave the cell counts until step 2).
   for (const ColumnIndex& ci : dirty_) {
     Column& c = *columns_.find(ci.ix, ci.iy);
     c.dirty = false;
     for (const GroundLevel& g : c.ground) {
-      if (g.frontier) {
-        const Eigen::Vector3d p((ci.ix + 0.5) * res, (ci.iy + 0.5) * res, g.z);
-        --cells_[cell_key(p)].frontiers;
-      }
+      if (g.frontier) count_frontier(ci.ix, ci.iy, g.z, -1);
     }
     count_levels(c, -1);
     recompute_ground(c);
@@ -492,10 +491,9 @@ void WorldModel::rekey_cells(const std::vector<CellBox>& exhausted_before) {
     cells_[v.cell];
     count_voxel(v, +1);
   }
-  const double cres = config_.column_size_m;
   columns_.for_each([&](int ix, int iy, const Column& c) {
     for (const GroundLevel& g : c.ground)
-      if (g.frontier) ++cells_[cell_key(Eigen::Vector3d((ix + 0.5) * cres, (iy + 0.5) * cres, g.z))].frontiers;
+      if (g.frontier) count_frontier(ix, iy, g.z, +1);
   });
   for (auto& [key, counts] : cells_) {
     const CellBox b = cell_bounds(unpack_key(key));
@@ -521,7 +519,38 @@ void WorldModel::give_up_voxel(uint32_t id) {
   count_voxel(v, +1);
 }
 
-void WorldModel::give_up_frontier(uint64_t key) { given_up_frontiers_.insert(key); }
+// A given-up frontier leaves its cell's count (it must not keep the cell exploring, docs/explore.md cause 5).
+double WorldModel::frontier_depth_m() const {
+  return config_.completion_rule == CompletionRule::kTargetVisits ? kFrontierDepthTargetVisitsM : kFrontierDepthM;
+}
+
+void WorldModel::give_up_frontier(uint64_t key) {
+  if (!given_up_frontiers_.insert(key).second || !given_up_leave_cells()) return;
+  const Index3 k = unpack_key(key);
+  const Column* c = column(k.x, k.y);
+  if (c == nullptr) return;
+  for (const GroundLevel& g : c->ground) {
+    if (!g.frontier || frontier_key(k.x, k.y, g.z) != key) continue;
+    const double res = config_.column_size_m;
+    --cells_[cell_key(Eigen::Vector3d((k.x + 0.5) * res, (k.y + 0.5) * res, g.z))].frontiers;
+  }
+}
+
+bool WorldModel::frontier_live(uint64_t key) const {
+  if (frontier_given_up(key)) return false;
+  const Index3 k = unpack_key(key);
+  const Column* c = column(k.x, k.y);
+  if (c == nullptr) return false;
+  for (const GroundLevel& g : c->ground)
+    if (g.frontier && frontier_key(k.x, k.y, g.z) == key) return true;
+  return false;
+}
+
+void WorldModel::count_frontier(int ix, int iy, float z, int sign) {
+  if (given_up_leave_cells() && frontier_given_up(frontier_key(ix, iy, z))) return;
+  const double res = config_.column_size_m;
+  cells_[cell_key(Eigen::Vector3d((ix + 0.5) * res, (iy + 0.5) * res, z))].frontiers += sign;
+}
 
 uint64_t WorldModel::frontier_key(int ix, int iy, float z) const {
   return pack_key({ix, iy, static_cast<int>(std::floor(z / 0.5f))});

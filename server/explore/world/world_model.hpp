@@ -73,7 +73,7 @@ class WorldModel {
   struct CellCounts {
     int surface = 0;     // surface voxels in the cell seen from its own floor (SurfaceVoxel::from_level)
     int uncovered = 0;   // ... not yet covered (nor given up)
-    int frontiers = 0;   // ground frontiers in the cell
+    int frontiers = 0;   // ground frontiers in the cell (not given up, with kTargetVisits)
     bool exhausted = false;  // a local planner found nothing it can cover here: explored from now on
   };
 
@@ -106,7 +106,9 @@ class WorldModel {
   // The planner's visibility model said an agent's current position sees these, yet they stay uncovered
   // (occluded in reality, or never observable): stop planning for them, so that no agent waits for them.
   void give_up_voxel(uint32_t id);
-  void give_up_frontier(uint64_t frontier_key);
+  void give_up_frontier(uint64_t frontier_key);  // with kTargetVisits it also leaves its cell's frontier count
+  // Whether a ground level with this frontier key is a frontier now and not given up.
+  bool frontier_live(uint64_t frontier_key) const;
   bool frontier_given_up(uint64_t frontier_key) const { return given_up_frontiers_.count(frontier_key) != 0; }
   uint64_t frontier_key(int ix, int iy, float z) const;
 
@@ -151,6 +153,11 @@ class WorldModel {
   void insert_surface_point(const Eigen::Vector3f& p, float range, float scan_ground_z);
   // A voxel's contribution to its cell's counts, to apply a change to it as the difference.
   void count_voxel(const SurfaceVoxel& v, int sign);
+  // A frontier flag's contribution to its cell's count (given-up frontiers do not count with kTargetVisits;
+  // with the session-4 rule they still do, as measured then).
+  void count_frontier(int ix, int iy, float z, int sign);
+  bool given_up_leave_cells() const { return config_.completion_rule == CompletionRule::kTargetVisits; }
+  double frontier_depth_m() const;
   void recompute_ground(Column& c) const;
   void recompute_flags(int ix, int iy, Column& c);
   void mark_dirty(int ix, int iy, Column& c);

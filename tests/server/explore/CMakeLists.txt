@@ -3,7 +3,7 @@ target_link_libraries(muitare_explore_testworld PUBLIC muitare_explore)
 
 muitare_test(test_server_explore
   SOURCES world_model_test.cpp graph_test.cpp incremental_nav_graph_test.cpp footprint_test.cpp coverage_test.cpp
-          bad_input_test.cpp
+          bad_input_test.cpp completion_rule_test.cpp
           exploration_test.cpp
   LIBS muitare_explore_testworld)
 
