@@ -96,7 +96,13 @@ AgentBusTime agent_bus_time(const BusTrafficConfig& cfg) {
   const auto kf_frames = transfer(*agent, *server, chunk.data(), *enc);
   t.chunk_bytes = static_cast<uint32_t>(*enc);
   t.frames_per_chunk = static_cast<uint32_t>(kf_frames.size());
-  t.keyframe_ns_per_chunk = duration_ns(kf_frames, cfg);
+  // The server answers every chunk with a KeyframeAck (one classic-size frame, docs/faults.md): part of
+  // the chunk's cost on the bus, though it travels the other way.
+  proto::KeyframeAck kf_ack;
+  kf_ack.session = 1;
+  kf_ack.keyframe_id = 1;
+  kf_ack.done = 1;
+  t.keyframe_ns_per_chunk = duration_ns(kf_frames, cfg) + duration_ns(proto::encode(kf_ack, proto::kServerNode, kAgent), cfg);
   t.keyframe_ns = static_cast<double>(cfg.keyframe_bytes_per_s) / static_cast<double>(t.chunk_bytes) *
                   static_cast<double>(t.keyframe_ns_per_chunk);
 

@@ -26,7 +26,7 @@ struct BusTrafficConfig {
 
 // Bus time (ns) one agent causes per second of operation, by traffic kind.
 struct AgentBusTime {
-  uint64_t keyframe_ns_per_chunk = 0;  // one chunk's ISO-TP transfer: data frames and flow control
+  uint64_t keyframe_ns_per_chunk = 0;  // one chunk's ISO-TP transfer (data frames, flow control) and its KeyframeAck
   uint32_t frames_per_chunk = 0;
   uint32_t chunk_bytes = 0;
   double keyframe_ns = 0;   // per second, at the full budget
