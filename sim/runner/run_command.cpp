@@ -75,7 +75,8 @@ int run_command(int argc, char** argv) {
   const std::vector<std::string> bus_offs = take_repeated(argc, argv, "--bus-off");
   const Flags flags(argc, argv,
                     {"strategy", "agents", "seed", "out", "name", "scale", "merge", "can", "time-cap", "bandwidth",
-                     "loss", "duplicate", "reorder", "placement", "lidar-columns", "progress", "candump", "corrupt-paths", "stuck-after"});
+                     "loss", "duplicate", "reorder", "placement", "lidar-columns", "progress", "candump", "corrupt-paths", "stuck-after",
+                     "completion-rule"});
   if (flags.positionals().size() != 1)
     throw UsageError("expects one SCENARIO (rooms, loop, campus-patch, campus, garage, mesh:<file>)");
   RunOptions o;
@@ -106,6 +107,9 @@ int run_command(int argc, char** argv) {
   o.faults.reorder_probability = flags.number("reorder", 0, 0, 0.9);
   o.path_corruption_probability = flags.number("corrupt-paths", 0, 0, 1);
   o.stuck.after_s = flags.number("stuck-after", o.stuck.after_s, 1, 36000);
+  const std::string rule = flags.text("completion-rule", "cells");
+  if (rule != "cells" && rule != "targets") throw UsageError("flag --completion-rule: 'cells' or 'targets'");
+  o.completion_rule = rule == "targets" ? explore::CompletionRule::kTargetVisits : explore::CompletionRule::kCellExhaustion;
   for (const auto& r : reboots) o.reboots.push_back(parse_reboot(r));
   for (const auto& b : bus_offs) o.bus_offs.push_back(parse_bus_off(b));
   if (flags.has("candump")) {

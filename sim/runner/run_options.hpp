@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "server/app/strategy.hpp"
+#include "server/explore/explore_config.hpp"
 #include "shared/bus/mem/fault_model.hpp"
 #include "sim/runner/stuck_detector.hpp"
 #include "sim/scenario_config.hpp"
@@ -28,6 +29,9 @@ struct RunOptions {
   ScenarioConfig scenario;
   server::Strategy strategy = server::Strategy::kMuiTare;
   bool oracle_merge = false;        // the server gets the true T_W_Ai (upper bound, integration tests)
+  // The explorer's completion rule (docs/explore.md): the default cell exhaustion or the session-5
+  // rule by targets and visits (opt-in: it completes as often, slower in rooms).
+  explore::CompletionRule completion_rule = explore::CompletionRule::kCellExhaustion;
   std::string out_dir = "runs";     // the run writes out_dir/<name>/
   std::string name;                 // default: <world>-<strategy>-<N>-s<seed>
   double time_cap_s = 1800;         // simulated time after which the run ends unfinished

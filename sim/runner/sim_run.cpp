@@ -180,6 +180,7 @@ struct SimRun::Impl {
     sc.oracle_merge = options.oracle_merge;
     sc.link.isotp.tx_dl = options.classic_can ? 8 : 64;
     sc.explore.seed = options.scenario.seed;
+    sc.explore.completion_rule = options.completion_rule;
     // A run is deterministic for its seed: the routing solver stops on an iteration budget, with the
     // clock only as a far safety bound, so a slower machine plans the same routes.
     sc.explore.global_max_iterations = 100;
@@ -616,6 +617,8 @@ struct SimRun::Impl {
     }
     rep.extra["robots"] = robots_json;
     rep.extra["stuck_detection"] = {{"after_s", options.stuck.after_s}, {"radius_m", options.stuck.radius_m}};
+    rep.extra["completion_rule"] =
+        options.completion_rule == explore::CompletionRule::kTargetVisits ? "targets" : "cells";
     nlohmann::json stuck_agents = nlohmann::json::array();
     for (int i = 0; i < stuck->agents(); ++i)
       if (stuck->state(i).state == AgentProgress::kStuck) stuck_agents.push_back(i + 1);

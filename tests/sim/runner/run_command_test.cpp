@@ -1,6 +1,7 @@
 // `muitare-sim run` as a user calls it with bad input: each is a usage error naming the flag (exit 2)
 // or, for an output folder that cannot be written, an error with the reason (exit 1); nothing hangs.
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <string>
 #include <vector>
@@ -23,6 +24,7 @@ TEST(RunCommand, BadInputIsAClearError) {
       {{"rooms", "--agents", "33"}, 2, "agents"},
       {{"rooms", "--corrupt-paths", "1.5"}, 2, "corrupt-paths"},
       {{"rooms", "--stuck-after", "0"}, 2, "stuck-after"},
+      {{"rooms", "--completion-rule", "never"}, 2, "completion-rule"},
       {{"rooms", "--agents", "2", "--reboot", "3@10"}, 2, "--reboot"},
       {{"rooms", "--reboot", "x@y"}, 2, "--reboot"},
       {{"rooms", "--bandwidth", "10"}, 2, "bandwidth"},
@@ -41,6 +43,21 @@ TEST(RunCommand, BadInputIsAClearError) {
     for (const auto& a : c.args) joined += a + " ";
     EXPECT_EQ(rc, c.rc) << joined << ": " << err;
     EXPECT_NE((err + out).find(c.says), std::string::npos) << joined << ": " << err << out;
+  }
+}
+
+// The opt-in completion rule reaches the server: the report names it.
+TEST(RunCommand, CompletionRuleIsPassedToTheRunAndReported) {
+  const std::string sim = tool("muitare-sim");
+  const std::string out_dir = "/tmp/muitare-test-" + std::to_string(::getpid()) + "-completion-rule";
+  for (const std::string rule : {"cells", "targets"}) {
+    std::string out, err;
+    const int rc = run({sim, "run", "rooms", "--agents", "1", "--time-cap", "2", "--progress", "off", "--out", out_dir,
+                        "--name", rule, "--completion-rule", rule},
+                       "run-completion-rule", &out, &err, 120000);
+    ASSERT_EQ(rc, 0) << err;
+    const std::string summary = read_file(out_dir + "/" + rule + "/summary.json");
+    EXPECT_NE(summary.find("\"completion_rule\": \"" + rule + "\""), std::string::npos) << rule;
   }
 }
 
