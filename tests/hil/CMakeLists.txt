@@ -18,8 +18,12 @@ add_dependencies(test_hil_robustness muitare-canbus muitare-server muitare-agent
 # replay of the run's can.log through the same engine), and no wrong merge.
 add_test(NAME hil_run
   COMMAND ${CMAKE_SOURCE_DIR}/tools/hil/run ${CMAKE_BINARY_DIR} --bus userspace --seconds 120
-          --out ${CMAKE_BINARY_DIR}/hil-runs --name ctest --min-merges 0 --min-correct-candidates 1)
-set_tests_properties(hil_run PROPERTIES LABELS "hil" TIMEOUT 300 RUN_SERIAL TRUE)
+          --out ${CMAKE_BINARY_DIR}/hil-runs --name ctest --min-merges 0 --min-correct-candidates 1
+          --stall-retries 1)
+# One more run, only when a run failed nothing but its merge checks while the drives reported robots pressing
+# against something (2 of 21 session-5 runs: two robots met head-on at 12-28 s and stayed pressed together,
+# so no overlap was driven; nothing backs a stalled robot off yet, docs/hil.md). Any other failure fails at once.
+set_tests_properties(hil_run PROPERTIES LABELS "hil" TIMEOUT 480 RUN_SERIAL TRUE)
 
 # SocketCAN re-open after the interface is deleted and created again: skipped without kernel CAN, run for
 # real in the vcan VM (tools/vcan-vm/run runs every program in BUILD/vm-tests).
