@@ -12,6 +12,7 @@
 #include "firmware/core/agent.hpp"
 #include "server/app/server.hpp"
 #include "shared/bus/mem/mem_bus.hpp"
+#include "tests/shared/core/box_room_scan.hpp"
 
 namespace muitare::server {
 namespace {
@@ -21,26 +22,7 @@ class NullDrive final : public firmware::Drive {
   void command(float, float) override {}
 };
 
-// A box room seen from its centre: walls 5 m away, 16 rings.
-std::vector<LidarPoint> room_scan() {
-  std::vector<LidarPoint> pts;
-  for (int ring = 0; ring < 16; ++ring) {
-    const double el = (-15.0 + 2.0 * ring) * M_PI / 180.0;
-    for (int col = 0; col < 360; ++col) {
-      const double az = col * M_PI / 180.0;
-      const double dx = std::cos(az), dy = std::sin(az);
-      const double t = 5.0 / std::max(std::fabs(dx), std::fabs(dy));
-      LidarPoint p;
-      p.x = static_cast<float>(t * dx);
-      p.y = static_cast<float>(t * dy);
-      p.z = static_cast<float>(t * std::tan(el));
-      p.ring = static_cast<uint8_t>(ring);
-      p.azimuth_cdeg = static_cast<uint16_t>(col * 100);
-      pts.push_back(p);
-    }
-  }
-  return pts;
-}
+using muitare::testing::box_room_scan;
 
 struct RestartRig {
   bus::MemBus bus;
@@ -49,7 +31,7 @@ struct RestartRig {
   NullDrive drive;
   firmware::Agent agent{*agent_port, drive};
   std::unique_ptr<Server> server;
-  std::vector<LidarPoint> scan = room_scan();
+  std::vector<LidarPoint> scan = box_room_scan();
   Pose3f pose;  // the robot stands: the simulator's drive is not modelled here
   TimeUs now = 0;
 

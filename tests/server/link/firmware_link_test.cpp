@@ -7,6 +7,7 @@
 #include "firmware/core/agent.hpp"
 #include "server/link/server_link.hpp"
 #include "shared/bus/mem/mem_bus.hpp"
+#include "tests/shared/core/box_room_scan.hpp"
 
 namespace muitare::server {
 namespace {
@@ -45,26 +46,7 @@ struct Rig {
   }
 };
 
-// A box room seen from its centre: walls 5 m away, 16 rings.
-std::vector<LidarPoint> room_scan() {
-  std::vector<LidarPoint> pts;
-  for (int ring = 0; ring < 16; ++ring) {
-    const double el = (-15.0 + 2.0 * ring) * M_PI / 180.0;
-    for (int col = 0; col < 360; ++col) {
-      const double az = col * M_PI / 180.0;
-      const double dx = std::cos(az), dy = std::sin(az);
-      const double t = 5.0 / std::max(std::fabs(dx), std::fabs(dy));
-      LidarPoint p;
-      p.x = static_cast<float>(t * dx);
-      p.y = static_cast<float>(t * dy);
-      p.z = static_cast<float>(t * std::tan(el));
-      p.ring = static_cast<uint8_t>(ring);
-      p.azimuth_cdeg = static_cast<uint16_t>(col * 100);
-      pts.push_back(p);
-    }
-  }
-  return pts;
-}
+using muitare::testing::box_room_scan;
 
 TEST(FirmwareServerLink, KeyframesArriveAndPathsAreAccepted) {
   Rig rig;
@@ -73,7 +55,7 @@ TEST(FirmwareServerLink, KeyframesArriveAndPathsAreAccepted) {
   cfg.session = 77;
   cfg.auto_start = true;
   ASSERT_EQ(rig.agent.init(cfg, 0), Status::kOk);
-  const auto scan = room_scan();
+  const auto scan = box_room_scan();
   for (int k = 0; k < 3; ++k) {
     rig.pose.t.x = 2.0f * static_cast<float>(k);  // 2 m apart: every scan a keyframe
     rig.agent.on_odometry(rig.pose, rig.now);
@@ -274,7 +256,7 @@ ChunkDelivery deliver_keyframes(double loss, bool acknowledge, uint32_t seed, ui
   if (rounds >= 0) cfg.link.chunk_resend_rounds = static_cast<uint8_t>(rounds);
   if (ack_timeout_us != 0) cfg.link.chunk_ack_timeout_us = ack_timeout_us;
   EXPECT_EQ(agent->init(cfg, 0), Status::kOk);
-  const auto scan = room_scan();
+  const auto scan = box_room_scan();
   Pose3f pose;
   TimeUs now = 0;
   size_t points_made = 0, keyframes_made = 0;
