@@ -107,9 +107,9 @@ int run_command(int argc, char** argv) {
   o.faults.reorder_probability = flags.number("reorder", 0, 0, 0.9);
   o.path_corruption_probability = flags.number("corrupt-paths", 0, 0, 1);
   o.stuck.after_s = flags.number("stuck-after", o.stuck.after_s, 1, 36000);
-  const std::string rule = flags.text("completion-rule", "cells");
-  if (rule != "cells" && rule != "targets") throw UsageError("flag --completion-rule: 'cells' or 'targets'");
-  o.completion_rule = rule == "targets" ? explore::CompletionRule::kTargetVisits : explore::CompletionRule::kCellExhaustion;
+  const auto rule = parse_completion_rule(flags.text("completion-rule", completion_rule_name(o.completion_rule)));
+  if (!rule) throw UsageError("flag --completion-rule: 'cells' or 'targets'");
+  o.completion_rule = *rule;
   for (const auto& r : reboots) o.reboots.push_back(parse_reboot(r));
   for (const auto& b : bus_offs) o.bus_offs.push_back(parse_bus_off(b));
   if (flags.has("candump")) {

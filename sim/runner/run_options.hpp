@@ -3,6 +3,7 @@
 #pragma once
 
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -24,6 +25,17 @@ struct BusOffFault {
   double start_s = 0;     // simulated time it begins
   double duration_s = 0;  // how long the bus stays off
 };
+
+// The names of the explorer's completion rules on the command line (--completion-rule) and in the
+// report (extra.completion_rule): one table for both.
+inline const char* completion_rule_name(explore::CompletionRule r) {
+  return r == explore::CompletionRule::kTargetVisits ? "targets" : "cells";
+}
+inline std::optional<explore::CompletionRule> parse_completion_rule(const std::string& name) {
+  for (const auto r : {explore::CompletionRule::kCellExhaustion, explore::CompletionRule::kTargetVisits})
+    if (name == completion_rule_name(r)) return r;
+  return std::nullopt;
+}
 
 struct RunOptions {
   ScenarioConfig scenario;

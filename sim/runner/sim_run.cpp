@@ -617,8 +617,7 @@ struct SimRun::Impl {
     }
     rep.extra["robots"] = robots_json;
     rep.extra["stuck_detection"] = {{"after_s", options.stuck.after_s}, {"radius_m", options.stuck.radius_m}};
-    rep.extra["completion_rule"] =
-        options.completion_rule == explore::CompletionRule::kTargetVisits ? "targets" : "cells";
+    rep.extra["completion_rule"] = completion_rule_name(options.completion_rule);
     nlohmann::json stuck_agents = nlohmann::json::array();
     for (int i = 0; i < stuck->agents(); ++i)
       if (stuck->state(i).state == AgentProgress::kStuck) stuck_agents.push_back(i + 1);
