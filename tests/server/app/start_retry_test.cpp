@@ -9,6 +9,17 @@
 namespace muitare::server {
 namespace {
 
+// The played agent's heartbeat: its 4-bit counter advances with every one sent.
+void send_heartbeat(can::Port& port, protocol::NodeId agent, protocol::AgentState state, uint16_t session,
+                    uint8_t& counter, TimeUs now) {
+  protocol::Heartbeat hb;
+  hb.state = state;
+  hb.counter = counter;
+  counter = static_cast<uint8_t>((counter + 1) & 0x0F);
+  hb.session = session;
+  port.send(protocol::encode(hb, agent, protocol::kServerNode), now);
+}
+
 TEST(ServerStart, ALostStartIsResentWhileTheAgentSaysIdleAndStopsWhenItExplores) {
   bus::MemBus bus;
   auto server_port = bus.attach();
@@ -21,14 +32,7 @@ TEST(ServerStart, ALostStartIsResentWhileTheAgentSaysIdleAndStopsWhenItExplores)
   int starts = 0, starts_after_exploring = 0;
   uint8_t counter = 0;
   for (TimeUs now = 0; now <= 8'000'000; now += 10'000) {
-    if (now % 500'000 == 0) {  // 2 Hz heartbeat
-      protocol::Heartbeat hb;
-      hb.state = state;
-      hb.counter = counter;
-      counter = static_cast<uint8_t>((counter + 1) & 0x0F);
-      hb.session = 9;
-      agent_port->send(protocol::encode(hb, kAgent, protocol::kServerNode), now);
-    }
+    if (now % 500'000 == 0) send_heartbeat(*agent_port, kAgent, state, 9, counter, now);  // 2 Hz
     bus.advance_to(now);
     server.step(now);
     bus.advance_to(now + 5'000);
@@ -60,14 +64,8 @@ TEST(ServerStart, RepeatsAreRateLimited) {
   int starts = 0;
   uint8_t counter = 0;
   for (TimeUs now = 0; now < 10'000'000; now += 10'000) {
-    if (now % 50'000 == 0) {  // a heartbeat every 50 ms, all saying idle (the agent never starts)
-      protocol::Heartbeat hb;
-      hb.state = protocol::AgentState::kIdle;
-      hb.counter = counter;
-      counter = static_cast<uint8_t>((counter + 1) & 0x0F);
-      hb.session = 4;
-      agent_port->send(protocol::encode(hb, 1, protocol::kServerNode), now);
-    }
+    // A heartbeat every 50 ms, all saying idle (the agent never starts).
+    if (now % 50'000 == 0) send_heartbeat(*agent_port, 1, protocol::AgentState::kIdle, 4, counter, now);
     bus.advance_to(now);
     server.step(now);
     bus.advance_to(now + 5'000);

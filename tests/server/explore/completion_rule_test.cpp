@@ -120,6 +120,13 @@ std::vector<Eigen::Vector3f> room_scan(const Eigen::Isometry3d& T_M_S, bool patc
   return pts;
 }
 
+// The agent at ground position `pos` scans the room (the patch in it when `patch`) and reports its position.
+void scan_from(SubmapPlanner& planner, const Eigen::Vector3d& pos, bool patch) {
+  const Eigen::Isometry3d T = sensor_at(pos.x(), pos.y());
+  planner.add_scan(1, T, room_scan(T, patch));
+  planner.set_agent_position(1, pos + Eigen::Vector3d(0, 0, 0.72));
+}
+
 ExploreConfig scene_config() {
   ExploreConfig c;
   c.completion_rule = CompletionRule::kTargetVisits;
@@ -150,8 +157,7 @@ Eigen::Vector3d follow(const AgentPlan& ap, const Eigen::Vector3d& from, double 
 TEST(CompletionRule, AViewpointWhoseTargetStaysUnseenIsGivenUpAfterKScans) {
   SubmapPlanner planner(scene_config());
   Eigen::Vector3d pos(2, 10.5, 0);
-  planner.add_scan(1, sensor_at(pos.x(), pos.y()), room_scan(sensor_at(pos.x(), pos.y()), true));
-  planner.set_agent_position(1, pos + Eigen::Vector3d(0, 0, 0.72));
+  scan_from(planner, pos, true);
   const std::vector<AgentId> agents{1};
   PlanResult r = planner.plan(0.0, agents, PlanMode::kCooperative);
   ASSERT_EQ(r.agents[0].status, AgentStatus::kExploring);
@@ -161,9 +167,7 @@ TEST(CompletionRule, AViewpointWhoseTargetStaysUnseenIsGivenUpAfterKScans) {
   bool complete = false;
   for (int k = 1; k <= 80 && !complete; ++k) {
     pos = follow(r.agents[0], pos, 2.0);
-    const Eigen::Isometry3d T = sensor_at(pos.x(), pos.y());
-    planner.add_scan(1, T, room_scan(T, false));
-    planner.set_agent_position(1, pos + Eigen::Vector3d(0, 0, 0.72));
+    scan_from(planner, pos, false);
     r = planner.plan(k, agents, PlanMode::kCooperative);
     if (visits_when_given_up < 0 && r.targets_given_up_tried > 0) visits_when_given_up = r.visits_by_scan;
     complete = r.exploration_complete;
@@ -181,8 +185,7 @@ TEST(CompletionRule, AViewpointWhoseTargetStaysUnseenIsGivenUpAfterKScans) {
 TEST(CompletionRule, CompletionWaitsForTheScanFromTheViewpoint) {
   SubmapPlanner planner(scene_config());
   Eigen::Vector3d pos(2, 10.5, 0);
-  planner.add_scan(1, sensor_at(pos.x(), pos.y()), room_scan(sensor_at(pos.x(), pos.y()), true));
-  planner.set_agent_position(1, pos + Eigen::Vector3d(0, 0, 0.72));
+  scan_from(planner, pos, true);
   const std::vector<AgentId> agents{1};
   PlanResult r = planner.plan(0.0, agents, PlanMode::kCooperative);
   ASSERT_FALSE(r.agents[0].path_M.empty());
@@ -197,9 +200,7 @@ TEST(CompletionRule, CompletionWaitsForTheScanFromTheViewpoint) {
   bool complete = false;
   for (int k = 21; k <= 100 && !complete; ++k) {
     pos = follow(r.agents[0], pos, 2.0);
-    const Eigen::Isometry3d T = sensor_at(pos.x(), pos.y());
-    planner.add_scan(1, T, room_scan(T, (Eigen::Vector3d(20, 10.5, 1.5) - T.translation()).norm() <= 12));
-    planner.set_agent_position(1, pos + Eigen::Vector3d(0, 0, 0.72));
+    scan_from(planner, pos, (Eigen::Vector3d(20, 10.5, 1.5) - sensor_at(pos.x(), pos.y()).translation()).norm() <= 12);
     r = planner.plan(k, agents, PlanMode::kCooperative);
     complete = r.exploration_complete;
   }
