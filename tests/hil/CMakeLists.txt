@@ -19,10 +19,11 @@ add_dependencies(test_hil_robustness muitare-canbus muitare-server muitare-agent
 add_test(NAME hil_run
   COMMAND ${CMAKE_SOURCE_DIR}/tools/hil/run ${CMAKE_BINARY_DIR} --bus userspace --seconds 120
           --out ${CMAKE_BINARY_DIR}/hil-runs --name ctest --min-merges 0 --min-correct-candidates 1
-          --stall-retries 1)
-# One more run, only when a run failed nothing but its merge checks while the drives reported robots pressing
-# against something (2 of 21 session-5 runs: two robots met head-on at 12-28 s and stayed pressed together,
-# so no overlap was driven; nothing backs a stalled robot off yet, docs/hil.md). Any other failure fails at once.
+          --overlap-retries 1)
+# One more run, only when a run failed nothing but the checks that need an overlap driven and found within
+# 120 s (the correct candidate): which robots meet when is real-time timing (session 5: 2 of 21 runs had two
+# robots pressed together head-on; a CI run of 31873e0 had one candidate, 1.69 m / 5.1 deg off, docs/hil.md).
+# A wrong merge, a dead or unclean process, a missing report or no progress fail at once.
 set_tests_properties(hil_run PROPERTIES LABELS "hil" TIMEOUT 480 RUN_SERIAL TRUE)
 
 # SocketCAN re-open after the interface is deleted and created again: skipped without kernel CAN, run for
