@@ -60,6 +60,7 @@ struct RobotRuntime {
   std::vector<LidarChunk> pending;
   RobotMetrics metrics;
   bool was_touching = false;
+  bool was_touching_robot = false;
   std::vector<Eigen::Vector3d> trajectory;
   // Per step scratch for the lidar passes.
   Eigen::Isometry3d T_W_sensor = Eigen::Isometry3d::Identity();
@@ -114,7 +115,7 @@ Simulation::Simulation(const ScenarioConfig& config) : config_(config), impl_(st
     const int index = s.physics->add_robot(starts[i].ground, starts[i].yaw_rad);
     const Eigen::Isometry3d T_W_base = s.physics->state(index).T_W_base;
     RobotRuntime r{T_W_base, T_W_base, DriftModel(config.odometry, derive_seed(config.seed, 2, i)),
-                   std::mt19937_64(derive_seed(config.seed, 3, i)), {}, 0, {}, {}, false, {}, {}, {}, {}};
+                   std::mt19937_64(derive_seed(config.seed, 3, i)), {}, 0, {}, {}, false, false, {}, {}, {}, {}};
     r.trajectory.push_back(T_W_base.translation());
     s.robots.push_back(std::move(r));
   }
@@ -158,6 +159,9 @@ void Simulation::step() {
     r.T_W_base_prev = st.T_W_base;
     if (st.touching_obstacle && !r.was_touching) ++r.metrics.collisions;
     r.was_touching = st.touching_obstacle;
+    if (st.touching_robot && !r.was_touching_robot) ++r.metrics.robot_contacts;
+    if (st.touching_robot) r.metrics.robot_contact_s += dt;
+    r.was_touching_robot = st.touching_robot;
     const double speed = st.linear_velocity_W.norm();
     if (std::abs(st.commanded_forward_mps) > 0.1 && speed < 0.05) r.metrics.stuck_time_s += dt;
     if (s.t_us % 100000 < s.dt_us) r.trajectory.push_back(st.T_W_base.translation());

@@ -44,6 +44,8 @@ struct RobotMetrics {
   double distance_m = 0;      // true distance travelled (W)
   int collisions = 0;         // onsets of contact with a wall, obstacle or other robot
   double stuck_time_s = 0;    // time commanded to move (> 0.1 m/s) while moving slower than 0.05 m/s
+  int robot_contacts = 0;     // onsets of contact with another robot (of collisions, or from above)
+  double robot_contact_s = 0; // time in contact with another robot (a press shows as a long time)
 };
 
 class Simulation {

@@ -56,6 +56,10 @@ struct PhysicsWorld::Impl {
         for (auto& r : self->robots)
           if (r.body == ba || r.body == bb) r.state.touching_obstacle = true;
       }
+      if (ba && bb) {  // two chassis: robots of one team pressing on each other (a metric, sim only)
+        for (auto& r : self->robots)
+          if (r.body == ba || r.body == bb) r.state.touching_robot = true;
+      }
       dJointID j = dJointCreateContact(self->world, self->contacts, &contact[i]);
       dJointAttach(j, ba, bb);
     }
@@ -170,6 +174,7 @@ void PhysicsWorld::step() {
     dJointSetLMotorParam(r.lmotor, dParamVel2, 0.0);
     dJointSetAMotorParam(r.amotor, dParamVel, r.state.commanded_yaw_rate_rps);
     r.state.touching_obstacle = false;
+    r.state.touching_robot = false;
   }
   dSpaceCollide(impl_->space, impl_.get(), &Impl::near_callback);
   // QuickStep reorders constraint rows with ODE's global random generator: reseed it from this world's

@@ -30,6 +30,7 @@ struct VehicleState {
   Eigen::Vector3d linear_velocity_W = Eigen::Vector3d::Zero();
   double commanded_forward_mps = 0, commanded_yaw_rate_rps = 0;  // after the acceleration limits
   bool touching_obstacle = false;  // a contact with a near-horizontal normal this step (wall, robot)
+  bool touching_robot = false;     // a contact with another robot's chassis this step (any normal)
 };
 
 class PhysicsWorld {

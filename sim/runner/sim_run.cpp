@@ -603,10 +603,16 @@ struct SimRun::Impl {
       if (iso.results[k] > 0) isotp_results[protocol::isotp::to_string(static_cast<protocol::isotp::NResult>(k))] = iso.results[k];
     rep.extra["server_isotp_failures_by_result"] = isotp_results;
     nlohmann::json robots_json = nlohmann::json::array();
+    int robot_contact_onsets = 0;
+    double robot_contact_s = 0;
     for (int i = 0; i < sim->robot_count(); ++i) {
       const auto m = sim->robot_metrics(i);
+      robot_contact_onsets += m.robot_contacts;
+      robot_contact_s += m.robot_contact_s;
       const AgentProgressState& p = stuck->state(i);
       robots_json.push_back({{"collisions", m.collisions},
+                             {"robot_contacts", m.robot_contacts},
+                             {"robot_contact_s", m.robot_contact_s},
                              {"stuck_time_s", m.stuck_time_s},
                              {"progress", to_string(p.state)},
                              {"stuck", p.state == AgentProgress::kStuck},
@@ -616,6 +622,8 @@ struct SimRun::Impl {
                              {"reaches_explorable", robots[static_cast<size_t>(i)].reaches_explorable}});
     }
     rep.extra["robots"] = robots_json;
+    // Robot-robot contacts summed over robots: one contact between two robots counts for each of them.
+    rep.extra["robot_contacts"] = {{"onsets", robot_contact_onsets}, {"seconds", robot_contact_s}};
     rep.extra["stuck_detection"] = {{"after_s", options.stuck.after_s}, {"radius_m", options.stuck.radius_m}};
     rep.extra["completion_rule"] = completion_rule_name(options.completion_rule);
     nlohmann::json stuck_agents = nlohmann::json::array();
