@@ -34,6 +34,10 @@ struct ExploreConfig {
   double ground_bin_m = 0.2;       // vertical resolution of the per-column height bins
   double max_point_range_m = 40;   // scan points farther than this from the sensor are ignored (sparse, noisy)
   double min_point_range_m = 0.5;  // closer ones too (the robot's own body)
+  // kTargetVisits: points from farther than this make surface and "observed" but do not close the free
+  // space above a surface seen from nearer (their position suffers the keyframe's yaw error times the
+  // range; see WorldModel::recompute_ground). The session-4 rule ignores it (measured worse with it).
+  double obstacle_range_m = 12;
   double sensor_height_m = 1.0;    // lidar above the ground it stands on; the ground under a scan is z_S - this
   // The lidar cannot see the ground close around itself (a VLP-16 at 1 m sees it from about 3.7 m on); the
   // ground under the sensor, in a disc of this radius, is taken as observed (a column that shows an obstacle

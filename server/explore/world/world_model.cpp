@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <limits>
 
 namespace muitare::explore {
 
@@ -57,6 +58,11 @@ size_t WorldModel::add_scan(const Eigen::Isometry3d& T_M_S, std::span<const Eige
   const float rmax = static_cast<float>(config_.max_point_range_m);
   const double res = config_.column_size_m;
   size_t dropped = 0;
+  // Far points open the free space above near ground only with kTargetVisits (recompute_ground): the
+  // session-4 rule measured worse with it (docs/explore.md, session 6), so it keeps every point an obstacle.
+  const float obstacle_range = config_.completion_rule == CompletionRule::kTargetVisits
+                                   ? static_cast<float>(config_.obstacle_range_m)
+                                   : std::numeric_limits<float>::infinity();
   const float scan_ground_z = origin.z() - static_cast<float>(sensor_height_m_);  // this scan's floor
   // Height of the sensor above the ground it stands on, measured from this scan: the most common height
   // drop to the points 1.5-8 m around it (flat ground is one height; walls and boxes spread over many).
@@ -82,7 +88,7 @@ size_t WorldModel::add_scan(const Eigen::Isometry3d& T_M_S, std::span<const Eige
       ++dropped;
       continue;
     }
-    insert_ground_point(ix, iy, p);
+    insert_ground_point(ix, iy, p, range <= obstacle_range);
     insert_surface_point(p, range, scan_ground_z);
     const float dxy2 = (p.head<2>() - origin.head<2>()).squaredNorm();
     const int hb = static_cast<int>(std::floor((origin.z() - p.z()) / kHeightHistogramBinM));
@@ -138,19 +144,20 @@ std::vector<WorldModel::ColumnIndex> WorldModel::take_changed_columns() {
   return out;
 }
 
-void WorldModel::insert_ground_point(int ix, int iy, const Eigen::Vector3f& p) {
+void WorldModel::insert_ground_point(int ix, int iy, const Eigen::Vector3f& p, bool near) {
   Column& c = columns_.get(ix, iy);
   const float z = p.z();
   const int iz = static_cast<int>(std::floor(z / config_.ground_bin_m));
   auto it = std::lower_bound(c.bins.begin(), c.bins.end(), iz, [](const ZBin& b, int v) { return b.iz < v; });
   if (it == c.bins.end() || it->iz != iz) {
-    it = c.bins.insert(it, ZBin{iz, z, z, p.x(), p.x(), p.y(), p.y(), 0});
+    it = c.bins.insert(it, ZBin{iz, z, z, p.x(), p.x(), p.y(), p.y(), 0, 0});
     mark_dirty(ix, iy, c);
   }
   if (z < it->z_min || z > it->z_max) mark_dirty(ix, iy, c);
   // A grown extent matters only to the footprint of the neighbours (with a footprint model).
   if (config_.robot_radius_m > 0 && (p.x() < it->x_min || p.x() > it->x_max || p.y() < it->y_min || p.y() > it->y_max))
     mark_dirty(ix, iy, c);
+  if (near && it->near_count++ == 0) mark_dirty(ix, iy, c);  // no longer far-only (recompute_ground)
   it->z_min = std::min(it->z_min, z);
   it->z_max = std::max(it->z_max, z);
   it->x_min = std::min(it->x_min, p.x());
@@ -299,17 +306,32 @@ void WorldModel::recompute_ground(Column& c) const {
   c.ground.clear();
   const float tol = static_cast<float>(config_.ground_tolerance_m);
   const float clear = static_cast<float>(config_.clearance_m);
+  // Points seen only from beyond obstacle_range_m do not close the free space above a lower surface: far
+  // points are placed by a keyframe pose whose yaw error moves them sideways by range x error (a wall or
+  // pillar 21 m away landed in the middle of a 3 m corridor the robot had driven through, and walls seen
+  // at grazing angles 13-16 m away fill the columns in front of them), so such a bin is dropped when it
+  // lies in the clearance band of a surface seen from nearer below it (a bin seen from within range, or the
+  // assumed ground of the blind zone). A column seen only from afar keeps all its points (a far wall stays
+  // a wall until seen from near).
+  std::vector<const ZBin*> bins;
+  bins.reserve(c.bins.size());
+  float near_below = c.has_fill ? c.fill_z : -1e30f;  // top of the highest near surface so far
+  for (const ZBin& b : c.bins) {
+    if (b.near_count == 0 && b.z_min > near_below + tol && b.z_min <= near_below + clear) continue;
+    if (b.near_count > 0) near_below = std::max(near_below, b.z_max);
+    bins.push_back(&b);
+  }
   size_t i = 0;
-  while (i < c.bins.size()) {
+  while (i < bins.size()) {
     size_t j = i;
-    while (j + 1 < c.bins.size() && c.bins[j + 1].z_min <= c.bins[j].z_max + tol) ++j;
-    const float top = c.bins[j].z_max;
-    const bool free_above = j + 1 >= c.bins.size() || c.bins[j + 1].z_min > top + clear;
+    while (j + 1 < bins.size() && bins[j + 1]->z_min <= bins[j]->z_max + tol) ++j;
+    const float top = bins[j]->z_max;
+    const bool free_above = j + 1 >= bins.size() || bins[j + 1]->z_min > top + clear;
     if (free_above) c.ground.push_back(GroundLevel{top, false, false});
     i = j + 1;
   }
   bool observed = false;  // real points near the assumed ground override it
-  for (const ZBin& b : c.bins) observed = observed || (b.z_max >= c.fill_z - 1.0f && b.z_min <= c.fill_z + clear);
+  for (const ZBin* b : bins) observed = observed || (b->z_max >= c.fill_z - 1.0f && b->z_min <= c.fill_z + clear);
   if (c.has_fill && !observed) {
     GroundLevel g{c.fill_z, false, false};
     c.ground.insert(std::lower_bound(c.ground.begin(), c.ground.end(), g.z,

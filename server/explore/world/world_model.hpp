@@ -33,6 +33,7 @@ class WorldModel {
     float z_min = 0, z_max = 0;
     float x_min = 0, x_max = 0, y_min = 0, y_max = 0;  // extent of its points in the column (footprint)
     uint32_t count = 0;
+    uint32_t near_count = 0;  // of them, seen from within obstacle_range_m (see recompute_ground)
   };
   struct GroundLevel {
     float z = 0;                 // surface height, metres in M
@@ -145,7 +146,7 @@ class WorldModel {
   const ExploreConfig& config() const { return config_; }
 
  private:
-  void insert_ground_point(int ix, int iy, const Eigen::Vector3f& p);
+  void insert_ground_point(int ix, int iy, const Eigen::Vector3f& p, bool near);
   void place_footprint(int ix, int iy, GroundLevel& g) const;
   // Whether a bin is an obstacle for a robot on ground at ground_z: it reaches above a step and starts
   // below the clearance (the band the footprint and the obstacle flag look at).

@@ -138,5 +138,60 @@ TEST(WorldModel, DropsHostilePoints) {
   EXPECT_EQ(w.voxels().size(), 1u);
 }
 
+// The loop's corridors were cut by points seen from 13-21 m (a keyframe's yaw error moves them sideways by
+// range x error, so a far wall or pillar lands on floor the robot drove over): with kTargetVisits such
+// far points do not close the free space above ground seen from near, while a column seen only from afar
+// keeps its points and points seen from near still block.
+std::vector<float> ground_levels(const WorldModel& w, double x, double y) {
+  std::vector<float> out;
+  const double res = w.config().column_size_m;
+  if (const WorldModel::Column* c = w.column(static_cast<int>(std::floor(x / res)), static_cast<int>(std::floor(y / res))))
+    for (const WorldModel::GroundLevel& g : c->ground) out.push_back(g.z);
+  return out;
+}
+
+std::vector<Eigen::Vector3f> floor_patch(double x0, double x1, const Eigen::Isometry3d& T_M_S) {
+  std::vector<Eigen::Vector3f> pts;
+  for (double x = x0; x <= x1; x += 0.1)
+    for (double y = -1; y <= 1; y += 0.1) pts.push_back((T_M_S.inverse() * Eigen::Vector3d(x, y, 0)).cast<float>());
+  return pts;
+}
+
+std::vector<Eigen::Vector3f> post(double x, double y, const Eigen::Isometry3d& T_M_S) {
+  std::vector<Eigen::Vector3f> pts;
+  for (double z = 0.3; z <= 2.0; z += 0.1) pts.push_back((T_M_S.inverse() * Eigen::Vector3d(x, y, z)).cast<float>());
+  return pts;
+}
+
+TEST(WorldModel, FarPointsDoNotCloseTheFreeSpaceAboveGroundSeenFromNear) {
+  ExploreConfig cfg = no_fill();
+  cfg.completion_rule = CompletionRule::kTargetVisits;
+  ASSERT_GT(cfg.obstacle_range_m, 8);
+  ASSERT_LT(cfg.obstacle_range_m, 20);
+  WorldModel w(cfg);
+  const Eigen::Isometry3d here = at(0, 0, 1), afar = at(-20, 0, 1), beside = at(3, 0, 1);
+  w.add_scan(here, floor_patch(4, 6, here));   // floor 4-6 m away: ground
+  w.add_scan(afar, post(5.05, 0.05, afar));    // a post 25 m away from the second scan, over that floor
+  w.add_scan(afar, post(12.05, 0.05, afar));   // ... and one 32 m off where nothing else was seen: kept
+  w.update();
+  // (Its part above the clearance band stays: an unreachable level on top.)
+  ASSERT_FALSE(ground_levels(w, 5.05, 0.05).empty());
+  EXPECT_NEAR(ground_levels(w, 5.05, 0.05)[0], 0.0, 0.05) << "the far post closed the floor";
+  ASSERT_EQ(ground_levels(w, 12.05, 0.05).size(), 1u);
+  EXPECT_GT(ground_levels(w, 12.05, 0.05)[0], 1.5f) << "a column seen only from afar lost its points";
+  // Seen from 2 m, the post is there: the floor under it is no longer ground.
+  w.add_scan(beside, post(5.05, 0.05, beside));
+  w.update();
+  for (float z : ground_levels(w, 5.05, 0.05)) EXPECT_GT(z, 1.5f);
+  // The session-4 rule keeps every point an obstacle (measured worse with the far rule, docs/explore.md).
+  ExploreConfig cells = no_fill();
+  cells.completion_rule = CompletionRule::kCellExhaustion;
+  WorldModel w4(cells);
+  w4.add_scan(here, floor_patch(4, 6, here));
+  w4.add_scan(afar, post(5.05, 0.05, afar));
+  w4.update();
+  for (float z : ground_levels(w4, 5.05, 0.05)) EXPECT_GT(z, 1.5f);
+}
+
 }  // namespace
 }  // namespace muitare::explore
