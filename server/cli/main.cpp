@@ -177,6 +177,7 @@ int main(int argc, char** argv) {
     }
     const double cpu0_ms = thread_cpu_ms();
     server.step(static_cast<TimeUs>(t * 1e6));
+    info.judge_inputs.sample_odometry(server.link().registry(), unix_start_s + t);  // to judge merges at their overlap
     const double step_wall_ms = static_cast<double>(bus::monotonic_now_us() - start_us) * 1e-3 - t * 1e3;
     const double step_cpu_ms = thread_cpu_ms() - cpu0_ms;
     loop_timing.record(t, step_wall_ms, step_cpu_ms);
@@ -188,6 +189,7 @@ int main(int argc, char** argv) {
     if (t >= next_watch_s) {
       next_watch_s = t + 0.1;
       for (const auto& line : watch.update(server.link().registry(), t, unix_start_s + t)) log_line(line, progress);
+      info.judge_inputs.stamp_keyframes(server.keyframes(), unix_start_s + t);
       for (; merges_logged < server.merges().size(); ++merges_logged) {
         const auto& m = server.merges()[merges_logged];
         log_line("merge: agent " + std::to_string(m.b.agent) + " into agent " + std::to_string(m.a.agent) +

@@ -20,6 +20,54 @@ std::optional<Eigen::Isometry3d> T_W_A_of(const GroundTruth& truth, const AgentW
 
 }  // namespace
 
+void MergeJudgeInputs::sample_odometry(const AgentRegistry& registry, double unix_s) {
+  for (const auto& [agent, r] : registry.agents()) {
+    if (!r.has_pose) continue;
+    const std::array<double, 4> p{r.x, r.y, r.z, r.yaw};
+    auto [it, first] = last_pose_.try_emplace(agent, p);
+    if (!first && it->second == p) continue;
+    it->second = p;
+    Eigen::Isometry3d T_A_B = Eigen::Isometry3d::Identity();
+    T_A_B.linear() = Eigen::AngleAxisd(r.yaw, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+    T_A_B.translation() = Eigen::Vector3d(r.x, r.y, r.z);
+    odometry_[SegmentId{agent, r.session}].add(unix_s, T_A_B);
+  }
+}
+
+void MergeJudgeInputs::stamp_keyframes(const KeyframeStore& store, double unix_s) {
+  for (const SegmentId& id : store.segment_ids()) {
+    const Segment* seg = store.segment(id);
+    auto& arrivals = arrival_unix_s_[id];
+    while (seg != nullptr && arrivals.size() < seg->keyframes.size()) arrivals.push_back(unix_s);
+  }
+}
+
+std::vector<JudgedKeyframe> MergeJudgeInputs::keyframes(const KeyframeStore& store, const GroundTruth& truth,
+                                                        const SegmentId& segment, double until_unix_s) const {
+  std::vector<JudgedKeyframe> out;
+  const Segment* seg = store.segment(segment);
+  const auto arrivals = arrival_unix_s_.find(segment);
+  const auto odometry = odometry_.find(segment);
+  const auto traj = truth.trajectories.find(segment.agent);
+  if (seg == nullptr || arrivals == arrival_unix_s_.end() || odometry == odometry_.end() ||
+      traj == truth.trajectories.end() || traj->second.empty())
+    return out;
+  const double covered_from = traj->second.front().t_unix_s - 1.0, covered_to = traj->second.back().t_unix_s + 1.0;
+  for (size_t i = 0; i < seg->keyframes.size() && i < arrivals->second.size(); ++i) {
+    const double t = arrivals->second[i];
+    if (t > until_unix_s) break;
+    if (t < covered_from || t > covered_to) continue;
+    std::vector<Eigen::Isometry3d> W;
+    for (const auto& O : odometry->second.window(t, kDriftFrameWindowS))
+      if (const auto G = T_W_B_at(truth, segment.agent, O.t_s)) W.push_back(drift_frame(*G, O.T));
+    if (W.empty())  // standing still for the whole window: no new pose came, the last one holds
+      if (const auto O = odometry->second.nearest(t))
+        if (const auto G = T_W_B_at(truth, segment.agent, t)) W.push_back(drift_frame(*G, O->T));
+    if (const auto Wm = median_drift_frame(W)) out.push_back({seg->keyframes[i].position_A(), *Wm});
+  }
+  return out;
+}
+
 RunReport build_process_report(const Server& server, const AgentWatch& watch, const TrafficCounters& traffic,
                                const ProcessRunInfo& info, const GroundTruth* truth,
                                const std::string& truth_problem) {
@@ -48,7 +96,13 @@ RunReport build_process_report(const Server& server, const AgentWatch& watch, co
       const auto tb = T_W_A_of(*truth, watch, m.b);
       if (ta && tb) T_true = ta->inverse() * *tb;
     }
-    add_merge(rep, std::move(rec), m.T_Aa_Ab, T_true);
+    std::vector<JudgedKeyframe> ka, kb;
+    if (truth != nullptr) {
+      const double until = info.unix_start_s + m.time_s;
+      ka = info.judge_inputs.keyframes(server.keyframes(), *truth, m.a, until);
+      kb = info.judge_inputs.keyframes(server.keyframes(), *truth, m.b, until);
+    }
+    add_merge(rep, std::move(rec), judge_merge(m.T_Aa_Ab, T_true, ka, kb));
   }
 
   const double secs = std::max(1e-9, info.duration_s);

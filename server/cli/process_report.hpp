@@ -4,6 +4,8 @@
 // distances). Times in the report are seconds since the server started.
 #pragma once
 
+#include <array>
+#include <map>
 #include <optional>
 #include <string>
 #include <vector>
@@ -12,6 +14,7 @@
 #include "server/cli/agent_watch.hpp"
 #include "server/cli/ground_truth.hpp"
 #include "server/cli/metered_port.hpp"
+#include "server/report/merge_error.hpp"
 #include "server/report/run_report.hpp"
 
 namespace muitare::server::cli {
@@ -26,6 +29,29 @@ struct ProcessSample {
   uint64_t keyframes = 0;
 };
 
+// What the report needs to judge merges at their overlap (server/report/merge_error.hpp) once the
+// truth is read at the end: each agent session's odometry pose over time and each keyframe's arrival,
+// both on CLOCK_REALTIME (the ground truth's clock). Memory: one sample per 0.2 s per session (capped)
+// and one time per stored keyframe.
+class MergeJudgeInputs {
+ public:
+  // Call after every server step: records each agent's OdometryPose when a new one came, at this time
+  // (the loop steps every few milliseconds: the time is its arrival's, to a step).
+  void sample_odometry(const AgentRegistry& registry, double unix_s);
+  // Call at the loop's watch period: stamps the keyframes stored since the last call with this time.
+  void stamp_keyframes(const KeyframeStore& store, double unix_s);
+  // The segment's keyframes that had arrived by until_unix_s, each with its drift frame
+  // W = G(t) O(t)^-1: the median over the odometry samples within kDriftFrameWindowS of its arrival,
+  // G the truth at each sample's time. Keyframes whose time the truth does not cover are left out.
+  std::vector<JudgedKeyframe> keyframes(const KeyframeStore& store, const GroundTruth& truth, const SegmentId& segment,
+                                        double until_unix_s) const;
+
+ private:
+  std::map<SegmentId, PoseTrack> odometry_;                  // T_A_B as reported, t on CLOCK_REALTIME
+  std::map<AgentId, std::array<double, 4>> last_pose_;       // x, y, z, yaw of the latest sample
+  std::map<SegmentId, std::vector<double>> arrival_unix_s_;  // by keyframe position in the segment
+};
+
 struct ProcessRunInfo {
   std::string strategy;
   std::string bus;
@@ -36,6 +62,7 @@ struct ProcessRunInfo {
   std::vector<ProcessSample> samples;
   nlohmann::json bus_events;  // reconnects and the like, as the process counted them
   nlohmann::json server_loop;  // LoopTimingSummary: how the loop kept up with real time
+  MergeJudgeInputs judge_inputs;  // filled while running (update() at the watch period)
 };
 
 // `truth` may be null (no --ground-truth, or unreadable: `truth_problem` says why, kept in the report).

@@ -27,6 +27,9 @@ nlohmann::json to_json(const RunReport& r) {
                       {"trans_err_m", optional_json(m.trans_err_m)},
                       {"rot_err_deg", optional_json(m.rot_err_deg)},
                       {"wrong", m.wrong},
+                      {"trans_err_start_m", optional_json(m.trans_err_start_m)},
+                      {"rot_err_start_deg", optional_json(m.rot_err_start_deg)},
+                      {"judged", m.judged.empty() ? nlohmann::json(nullptr) : nlohmann::json(m.judged)},
                       {"verification_distance_m", m.verification_distance_m}});
   }
   nlohmann::json j = {

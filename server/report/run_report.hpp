@@ -19,6 +19,11 @@ struct MergeRecord {
   std::optional<double> trans_err_m;   // |t| of T_true^-1 * T_est, metres (null without ground truth)
   std::optional<double> rot_err_deg;   // angle of the same, degrees
   bool wrong = false;               // error beyond the wrong-merge thresholds
+  // The same against the true start poses (T_W_Aa^-1 T_W_Ab), which counts odometry drift as error;
+  // trans_err_m / rot_err_deg / wrong are judged at the overlap when the judge could (merge_error.hpp).
+  std::optional<double> trans_err_start_m;
+  std::optional<double> rot_err_start_deg;
+  std::string judged;               // "overlap", "start" or empty (no ground truth)
   double verification_distance_m = 0;  // distance driven verifying before this merge
 };
 

@@ -140,6 +140,10 @@ struct SimRun::Impl {
   std::unique_ptr<CandumpLog> candump;  // attached after every node, so node ids do not move
   std::vector<Robot> robots;
   std::map<std::pair<int, uint32_t>, Eigen::Isometry3d> T_W_segment;  // (node, session) -> true T_W_A
+  // (node, session) -> its drift-absorbing frame W(t) = T_W_base(t) T_A_base(t)^-1, to judge merges at
+  // their overlap (server/report/merge_error.hpp); sampled at 5 Hz.
+  std::map<std::pair<int, uint32_t>, server::PoseTrack> drift_tracks;
+  double next_drift_sample_s = 0;
   SteadyTicks ticks;
   std::chrono::steady_clock::time_point wall_start = std::chrono::steady_clock::now();
   std::vector<server::TimelineRow> timeline;
@@ -291,6 +295,14 @@ struct SimRun::Impl {
         if (c.ends_scan) r.agent->on_end_of_scan(c.stamp_us);
       }
       r.agent->on_odometry(odometry_now(i, sim->odometry(static_cast<int>(i))), now);
+    }
+    if (t >= next_drift_sample_s) {
+      next_drift_sample_s = t + 0.2;
+      for (size_t i = 0; i < robots.size(); ++i) {
+        const Eigen::Isometry3d T_A_B = to_isometry(odometry_now(i, sim->odometry(static_cast<int>(i))));
+        drift_tracks[{static_cast<int>(i + 1), robots[i].session}].add(
+            t, server::drift_frame(sim->T_W_base(static_cast<int>(i)), T_A_B));
+      }
     }
     bus->advance_to(now);
     if (candump) candump->drain();
@@ -462,12 +474,31 @@ struct SimRun::Impl {
             {"firmware_keyframe_acks_ignored", keyframe_acks_ignored}};
   }
 
-  // A merge the server made, judged against the true transform of its two segments.
-  bool merge_is_wrong(const server::MergeRecordEstimate& m) const {
+  // A segment's keyframes stored by the merge's time, each with the segment's drift frame at its stamp
+  // (sim time), for the judgement at the overlap.
+  std::vector<server::JudgedKeyframe> judged_keyframes(const server::SegmentId& id, double until_s) const {
+    std::vector<server::JudgedKeyframe> out;
+    const server::Segment* seg = server->keyframes().segment(id);
+    const auto track = drift_tracks.find({id.agent, id.session});
+    if (seg == nullptr || track == drift_tracks.end()) return out;
+    for (const auto& kf : seg->keyframes) {
+      if (kf.stamp_s > until_s) break;
+      if (const auto W = track->second.at(kf.stamp_s)) out.push_back({kf.position_A(), *W});
+    }
+    return out;
+  }
+
+  // A merge the server made, judged at its overlap (and against the true start poses of its two segments).
+  server::MergeJudgement judge(const server::MergeRecordEstimate& m) const {
+    std::optional<Eigen::Isometry3d> T_true_start;
     auto ta = T_W_segment.find({m.a.agent, m.a.session});
     auto tb = T_W_segment.find({m.b.agent, m.b.session});
-    if (ta == T_W_segment.end() || tb == T_W_segment.end()) return false;
-    return server::merge_error(ta->second.inverse() * tb->second, m.T_Aa_Ab).wrong;
+    if (ta != T_W_segment.end() && tb != T_W_segment.end()) T_true_start = ta->second.inverse() * tb->second;
+    return server::judge_merge(m.T_Aa_Ab, T_true_start, judged_keyframes(m.a, m.time_s), judged_keyframes(m.b, m.time_s));
+  }
+  bool merge_is_wrong(const server::MergeRecordEstimate& m) const {
+    const server::MergeJudgement j = judge(m);
+    return j.primary() != nullptr && j.primary()->wrong;
   }
 
   uint64_t path_frames_corrupted() const {
@@ -553,11 +584,7 @@ struct SimRun::Impl {
       rec.agents = {m.a.agent, m.b.agent};
       rec.time_s = m.time_s;
       rec.verification_distance_m = m.verification_distance_m;
-      std::optional<Eigen::Isometry3d> T_true;
-      auto ta = T_W_segment.find({m.a.agent, m.a.session});
-      auto tb = T_W_segment.find({m.b.agent, m.b.session});
-      if (ta != T_W_segment.end() && tb != T_W_segment.end()) T_true = ta->second.inverse() * tb->second;
-      server::add_merge(rep, std::move(rec), m.T_Aa_Ab, T_true);
+      server::add_merge(rep, std::move(rec), judge(m));
     }
     const double secs = std::max(1e-9, rep.sim_time_s);
     for (const auto& r : robots) {

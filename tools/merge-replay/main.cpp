@@ -3,7 +3,9 @@
 // the sub-maps formed (members and T_M_A, 4x4 row-major), the merge events, every candidate connection
 // and the counters. With --truth (the ground-truth file of `muitare-sim hil`, or `muitare-merge-truth`'s
 // output for a simulation run) every merge is also judged: `merge_errors` (trans_err_m, rot_err_deg,
-// wrong at the reports' thresholds) and `wrong_merges`.
+// wrong at the reports' thresholds; judged at the overlap when the truth has trajectories, else against
+// the start poses: `judged` says which; the start judgement also as trans_err_start_m, rot_err_start_deg)
+// and `wrong_merges`.
 // Exit status: 0 done, 2 usage, unreadable log or unreadable truth.
 #include <cstdio>
 #include <cstdlib>
@@ -17,6 +19,27 @@
 #include "tools/merge-replay/truth.hpp"
 
 #include "tools/merge-replay/replay.hpp"
+
+namespace {
+
+// Writes a judgement's keys (trans_err_m, rot_err_deg and, with_wrong, wrong: the primary judgement;
+// trans_err_start_m, rot_err_start_deg; judged; overlap_pairs); returns whether it is wrong.
+bool add_judgement(nlohmann::json& j, const muitare::server::MergeJudgement& judgement, bool with_wrong) {
+  const auto* e = judgement.primary();
+  if (e == nullptr) return false;
+  j["trans_err_m"] = e->trans_err_m;
+  j["rot_err_deg"] = e->rot_err_deg;
+  if (with_wrong) j["wrong"] = e->wrong;
+  if (judgement.start) {
+    j["trans_err_start_m"] = judgement.start->trans_err_m;
+    j["rot_err_start_deg"] = judgement.start->rot_err_deg;
+  }
+  j["judged"] = judgement.judged();
+  if (judgement.overlap) j["overlap_pairs"] = judgement.overlap->pairs;
+  return e->wrong;
+}
+
+}  // namespace
 
 int main(int argc, char** argv) {
   using namespace muitare;
@@ -139,12 +162,14 @@ int main(int argc, char** argv) {
                                 {"icp_fitness", c.icp_fitness}, {"icp_horizontal_observability", c.icp_horizontal_observability},
                                 {"tilt_deg", c.tilt_deg}, {"fs_observed", c.free_space_observed}, {"fs_violations", c.free_space_violations}, {"history_agree", c.history_agree}, {"history_disagree", c.history_disagree}, {"pair_height_spread_m", c.pair_height_spread_m}, {"T_Aa_Ab", mat(c.T_Aa_Ab)}});
     if (truth) {
+      // The latest estimate against every keyframe the replay had: judged at the overlap when the truth
+      // has trajectories (trans_err_m, rot_err_deg), and at the start poses (the *_start keys).
+      auto& jc = j["connections"].back();
+      const auto judgement = tools::judge_replayed(r, *truth, c.a, c.b, c.T_Aa_Ab, 1e300);
+      add_judgement(jc, judgement, false);
       const auto ta = truth->T_W_A.find(c.a.agent);
       const auto tb = truth->T_W_A.find(c.b.agent);
       if (ta != truth->T_W_A.end() && tb != truth->T_W_A.end()) {
-        const auto err = server::merge_error(ta->second.inverse() * tb->second, c.T_Aa_Ab);
-        j["connections"].back()["trans_err_m"] = err.trans_err_m;
-        j["connections"].back()["rot_err_deg"] = err.rot_err_deg;
         // Pairs whose two keyframes truly lie within 3 m of each other (3-D: another floor is not).
         int true_pairs = 0;
         nlohmann::json pj = nlohmann::json::array();
@@ -157,26 +182,21 @@ int main(int argc, char** argv) {
                           {"W_a", {wa.x(), wa.y(), wa.z()}}, {"W_b", {wb.x(), wb.y(), wb.z()}}, {"gap_m", gap}});
           }
         }
-        j["connections"].back()["true_pairs"] = true_pairs;
-        if (dump_pairs) j["connections"].back()["pairs"] = pj;
+        jc["true_pairs"] = true_pairs;
+        if (dump_pairs) jc["pairs"] = pj;
       }
     }
   }
   if (truth) {
     int wrong = 0;
+    j["judged"] = truth->trajectories ? "overlap" : "start";
     j["merge_errors"] = nlohmann::json::array();
     for (const auto& e : r.events) {
       if (e.kind != MergeEvent::Kind::kMerged) continue;
-      const auto ta = truth->T_W_A.find(e.a.agent);
-      const auto tb = truth->T_W_A.find(e.b.agent);
       nlohmann::json m{{"time_s", e.time_s}, {"candidate", e.candidate}, {"agents", {e.a.agent, e.b.agent}}};
-      if (ta != truth->T_W_A.end() && tb != truth->T_W_A.end()) {
-        const auto err = server::merge_error(ta->second.inverse() * tb->second, e.T_Aa_Ab);
-        m["trans_err_m"] = err.trans_err_m;
-        m["rot_err_deg"] = err.rot_err_deg;
-        m["wrong"] = err.wrong;
-        wrong += err.wrong ? 1 : 0;
-      }
+      // Keyframes that had arrived by the merge: what the merge aligned.
+      const auto judgement = tools::judge_replayed(r, *truth, e.a, e.b, e.T_Aa_Ab, r.log_start_s + e.time_s);
+      if (add_judgement(m, judgement, true)) ++wrong;
       j["merge_errors"].push_back(m);
     }
     j["wrong_merges"] = wrong;

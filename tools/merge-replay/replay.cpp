@@ -1,5 +1,6 @@
 #include "tools/merge-replay/replay.hpp"
 
+#include <array>
 #include <deque>
 #include <map>
 #include <string>
@@ -60,10 +61,30 @@ ReplayResult replay_log(std::istream& log, const server::merge::MergeConfig& con
     }
     return p;
   };
+  double log_time_s = 0;  // the log's own clock (absolute), for the judges
   auto drain = [&]() {
     for (auto& kf : link.take_keyframes()) {
       ++out.keyframes;
-      if (engine.add_keyframe(kf) == server::KeyframeVerdict::kAccepted) keyframe_pose[kf.agent] = kf.T_A_S;
+      if (engine.add_keyframe(kf) == server::KeyframeVerdict::kAccepted) {
+        keyframe_pose[kf.agent] = kf.T_A_S;
+        out.segment_times[server::SegmentId{kf.agent, kf.session}].keyframes.emplace_back(log_time_s,
+                                                                                        kf.T_A_S.translation());
+      }
+    }
+  };
+  std::map<server::AgentId, std::array<double, 4>> last_pose;
+  auto sample_odometry = [&]() {
+    for (const auto& [agent, rec] : link.registry().agents()) {
+      if (!rec.has_pose) continue;
+      // Only a new OdometryPose: the log time of the frame that brought it is its time.
+      const std::array<double, 4> p{rec.x, rec.y, rec.z, rec.yaw};
+      auto [it, first] = last_pose.try_emplace(agent, p);
+      if (!first && it->second == p) continue;
+      it->second = p;
+      Eigen::Isometry3d T_A_B = Eigen::Isometry3d::Identity();
+      T_A_B.linear() = Eigen::AngleAxisd(rec.yaw, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+      T_A_B.translation() = Eigen::Vector3d(rec.x, rec.y, rec.z);
+      out.segment_times[server::SegmentId{agent, rec.session}].odometry.add(log_time_s, T_A_B);
     }
   };
 
@@ -88,10 +109,12 @@ ReplayResult replay_log(std::istream& log, const server::merge::MergeConfig& con
     }
     if (t < t_first) t = t_first;  // a clock step back in the log: keep time monotonic
     now = std::max(now, t - t_first);
+    log_time_s = static_cast<double>(t_first + now) * 1e-6;
     ++out.frames;
     port.push(f, now);
     link.poll(now);
     drain();
+    sample_odometry();
     const double now_s = static_cast<double>(now) * 1e-6;
     if (now_s - last_update_s >= update_period_s) {
       engine.update(now_s, poses());
@@ -107,6 +130,7 @@ ReplayResult replay_log(std::istream& log, const server::merge::MergeConfig& con
   }
   engine.update(static_cast<double>(now) * 1e-6, poses());
   for (auto& e : engine.take_events()) out.events.push_back(e);
+  out.log_start_s = static_cast<double>(t_first) * 1e-6;
   out.submaps = engine.submaps();
   out.candidates = engine.candidates();
   out.stats = engine.stats();

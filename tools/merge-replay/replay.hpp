@@ -4,11 +4,21 @@
 #pragma once
 
 #include <istream>
+#include <map>
 #include <vector>
 
 #include "server/merge/merge_engine.hpp"
+#include "server/report/merge_error.hpp"
 
 namespace muitare::tools {
+
+// What a judge needs of one segment to judge merges at their overlap (server/report/merge_error.hpp):
+// each accepted keyframe's sensor position and arrival, and the agent's reported odometry over time,
+// all on the log's clock (CLOCK_REALTIME seconds for a hardware-in-loop log).
+struct ReplaySegmentTimes {
+  std::vector<std::pair<double, Eigen::Vector3d>> keyframes;  // (log time, p_A), in arrival order
+  server::PoseTrack odometry;                                 // T_A_B from OdometryPose frames
+};
 
 struct ReplayResult {
   uint64_t lines = 0, bad_lines = 0, frames = 0, keyframes = 0;
@@ -17,6 +27,8 @@ struct ReplayResult {
   std::vector<server::merge::SubMap> submaps;
   std::vector<server::merge::CandidateView> candidates;  // every candidate connection at the end
   server::merge::MergeStats stats;
+  std::map<server::SegmentId, ReplaySegmentTimes> segment_times;
+  double log_start_s = 0;  // the log's time of its first frame: event times are seconds after it
 };
 
 // update_period_s: log time between two MergeEngine::update() calls.

@@ -30,7 +30,57 @@ std::optional<ReplayTruth> parse_replay_truth(const std::string& text, std::stri
     if (!T.matrix().allFinite()) return fail("non-finite start");
     out.T_W_A[static_cast<server::AgentId>(node)] = T;
   }
+  std::string why_not;
+  if (auto g = server::cli::parse_ground_truth(text, &why_not); g && !g->trajectories.empty()) {
+    bool any = false;
+    for (const auto& [node, traj] : g->trajectories) any = any || !traj.empty();
+    if (any) out.trajectories = std::move(g);
+  }
   return out;
+}
+
+namespace {
+
+// The segment's keyframes, each with W = G(t) O(t)^-1: the median over the odometry samples within
+// kDriftFrameWindowS of its arrival.
+std::vector<server::JudgedKeyframe> judged_keyframes(const ReplayResult& replay, const server::cli::GroundTruth& truth,
+                                                     const server::SegmentId& s, double until_log_s) {
+  std::vector<server::JudgedKeyframe> out;
+  const auto times = replay.segment_times.find(s);
+  const auto traj = truth.trajectories.find(s.agent);
+  if (times == replay.segment_times.end() || traj == truth.trajectories.end() || traj->second.empty()) return out;
+  const double from = traj->second.front().t_unix_s - 1.0, to = traj->second.back().t_unix_s + 1.0;
+  for (const auto& [t, p_A] : times->second.keyframes) {
+    if (t > until_log_s) break;
+    if (t < from || t > to) continue;  // the truth does not cover it (another clock)
+    std::vector<Eigen::Isometry3d> W;
+    for (const auto& O : times->second.odometry.window(t, server::kDriftFrameWindowS))
+      if (const auto G = server::cli::T_W_B_at(truth, s.agent, O.t_s)) W.push_back(server::drift_frame(*G, O.T));
+    if (W.empty())  // standing still for the whole window: no new pose came, the last one holds
+      if (const auto O = times->second.odometry.nearest(t))
+        if (const auto G = server::cli::T_W_B_at(truth, s.agent, t)) W.push_back(server::drift_frame(*G, O->T));
+    if (const auto Wm = server::median_drift_frame(W)) out.push_back({p_A, *Wm});
+  }
+  return out;
+}
+
+}  // namespace
+
+server::MergeJudgement judge_replayed(const ReplayResult& replay, const ReplayTruth& truth, const server::SegmentId& a,
+                                      const server::SegmentId& b, const Eigen::Isometry3d& T_Aa_Ab,
+                                      double until_log_s) {
+  std::optional<Eigen::Isometry3d> T_start;
+  const auto ta = truth.T_W_A.find(a.agent);
+  const auto tb = truth.T_W_A.find(b.agent);
+  // The start poses are of each agent's first session (a replay of a log with reboots is judged as before).
+  if (ta != truth.T_W_A.end() && tb != truth.T_W_A.end())
+    T_start = ta->second.inverse() * tb->second;
+  std::vector<server::JudgedKeyframe> ka, kb;
+  if (truth.trajectories) {
+    ka = judged_keyframes(replay, *truth.trajectories, a, until_log_s);
+    kb = judged_keyframes(replay, *truth.trajectories, b, until_log_s);
+  }
+  return server::judge_merge(T_Aa_Ab, T_start, ka, kb);
 }
 
 }  // namespace muitare::tools

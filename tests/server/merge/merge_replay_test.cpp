@@ -9,6 +9,7 @@
 #include "shared/protocol/keyframe_codec.hpp"
 #include "tests/server/merge/scenario.hpp"
 #include "tools/merge-replay/replay.hpp"
+#include "tools/merge-replay/truth.hpp"
 
 namespace muitare {
 namespace {
@@ -135,6 +136,79 @@ TEST(MergeReplay, GarbageLogGivesCountsNotCrashes) {
   EXPECT_EQ(r.keyframes, 0u);
   EXPECT_GE(r.bad_lines, 2u);
   EXPECT_TRUE(r.submaps.empty());
+}
+
+// The replay's judge on constructed times: robot 2 shoved 1.6 m at 8 s (its odometry does not see it),
+// the merge aligning the maps as observed after it. Judged at the overlap: right; at the start: wrong.
+// Truth on CLOCK_REALTIME like `muitare-sim hil`'s file; the log on the same clock.
+TEST(MergeReplayJudge, AShovedMapMergedAsObservedIsRightAtTheOverlap) {
+  const double t0 = 1.8e9;
+  auto yaw_pose = [](double x, double y, double yaw) {
+    Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+    T.linear() = Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+    T.translation() = Eigen::Vector3d(x, y, 0);
+    return T;
+  };
+  const Eigen::Isometry3d T_W_A1 = yaw_pose(0, 0, 0), T_W_A2 = yaw_pose(0, 5, 0.5);
+  const Eigen::Isometry3d shove = yaw_pose(0, 1.6, 0);  // in A2: W_2 after = T_W_A2 * shove
+  tools::ReplayTruth truth;
+  truth.T_W_A[1] = T_W_A1;
+  truth.T_W_A[2] = T_W_A2;
+  truth.trajectories.emplace();
+  tools::ReplayResult r;
+  r.log_start_s = t0;
+  const server::SegmentId s1{1, 1}, s2{2, 1};
+  // Both drive along y = 0 of the world at 0.5 m/s, truth at 5 Hz, odometry at 10 Hz, keyframes each 2 s.
+  for (int k = 0; k <= 600; ++k) {
+    const double t = k * 0.1;
+    const Eigen::Isometry3d G(yaw_pose(0.5 * t, 0, 0));
+    const Eigen::Isometry3d W2 = t >= 8.0 ? T_W_A2 * shove : T_W_A2;
+    if (k % 2 == 0)
+      for (int node : {1, 2})
+        truth.trajectories->trajectories[node].push_back({t0 + t, 0.5 * t, 0, 0, 0});
+    r.segment_times[s1].odometry.add(t0 + t, T_W_A1.inverse() * G);
+    r.segment_times[s2].odometry.add(t0 + t, W2.inverse() * G);
+    if (k % 20 == 0) {
+      r.segment_times[s1].keyframes.emplace_back(t0 + t + 0.3, (T_W_A1.inverse() * G).translation());
+      r.segment_times[s2].keyframes.emplace_back(t0 + t + 0.3, (W2.inverse() * G).translation());
+    }
+  }
+  const Eigen::Isometry3d T_est = T_W_A1.inverse() * T_W_A2 * shove * yaw_pose(0.1, 0.05, 0.005);
+  const auto j = tools::judge_replayed(r, truth, s1, s2, T_est, t0 + 60);
+  ASSERT_TRUE(j.overlap.has_value());
+  ASSERT_TRUE(j.start.has_value());
+  EXPECT_STREQ(j.judged(), "overlap");
+  EXPECT_FALSE(j.overlap->error.wrong);
+  EXPECT_LT(j.overlap->error.trans_err_m, 0.3);
+  EXPECT_TRUE(j.start->wrong);
+  // A quarter-turn alias is wrong either way.
+  const auto alias = tools::judge_replayed(r, truth, s1, s2, yaw_pose(15, -15, M_PI / 2) * T_est, t0 + 60);
+  ASSERT_TRUE(alias.overlap.has_value());
+  EXPECT_TRUE(alias.overlap->error.wrong);
+  // A truth on another clock (a simulation run's log against `muitare-merge-truth`'s starts) or without
+  // trajectories: the start judgement only, said so.
+  truth.trajectories.reset();
+  const auto start_only = tools::judge_replayed(r, truth, s1, s2, T_est, t0 + 60);
+  EXPECT_FALSE(start_only.overlap.has_value());
+  EXPECT_STREQ(start_only.judged(), "start");
+}
+
+TEST(MergeReplayJudge, TruthWithTrajectoriesIsKeptWithoutItStartsOnly) {
+  std::string why;
+  const auto with = tools::parse_replay_truth(
+      R"({"clock":"unix","robots":[{"node":1,"start":{"x":1,"y":2,"z":0,"yaw":0},)"
+      R"("trajectory":[{"t_unix_s":10,"x":1,"y":2,"z":0,"yaw":0}]}]})",
+      &why);
+  ASSERT_TRUE(with.has_value()) << why;
+  EXPECT_TRUE(with->trajectories.has_value());
+  const auto without = tools::parse_replay_truth(R"({"robots":[{"node":1,"start":{"x":1,"y":2,"z":0,"yaw":0}}]})", &why);
+  ASSERT_TRUE(without.has_value()) << why;
+  EXPECT_FALSE(without->trajectories.has_value());
+  // A hostile trajectory (not numbers) leaves the start judgement, never a crash.
+  const auto bad = tools::parse_replay_truth(
+      R"({"robots":[{"node":1,"start":{"x":1,"y":2,"z":0,"yaw":0},"trajectory":[{"t_unix_s":"x"}]}]})", &why);
+  ASSERT_TRUE(bad.has_value());
+  EXPECT_FALSE(bad->trajectories.has_value());
 }
 
 }  // namespace

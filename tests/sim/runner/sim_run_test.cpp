@@ -106,6 +106,33 @@ INSTANTIATE_TEST_SUITE_P(Strategies, EveryStrategy,
                            return n;
                          });
 
+// Merges are judged where the maps overlap (each robot's odometry drift absorbed, server/report/
+// merge_error.hpp) and, as before, against the true start poses: both in the report. campus-patch,
+// 3 agents, seed 5 merges agents 3 and 1 at 33 s (measured).
+TEST(SimRun, MergesAreJudgedAtTheOverlapAndAtTheStart) {
+  RunOptions o = small_run("judged", server::Strategy::kMuiTare, 3, 40);
+  o.scenario.world = "campus-patch";
+  o.scenario.seed = 5;
+  const RunOutcome out = run_simulation(o);
+  for (const auto& p : out.problems) ADD_FAILURE() << p;
+  ASSERT_GE(out.report.merges.size(), 1u) << "the scenario no longer merges by 40 s: pick another";
+  for (const auto& m : out.report.merges) {
+    EXPECT_EQ(m.judged, "overlap");
+    ASSERT_TRUE(m.trans_err_m && m.rot_err_deg && m.trans_err_start_m && m.rot_err_start_deg);
+    EXPECT_LT(*m.trans_err_m, 0.5);
+    EXPECT_LT(*m.rot_err_deg, 2.0);
+    EXPECT_FALSE(m.wrong);
+  }
+  EXPECT_EQ(out.report.wrong_merges, 0);
+  std::ifstream in(out.dir + "/summary.json");
+  const auto j = nlohmann::json::parse(in);
+  for (const auto& m : j["merges"]) {
+    EXPECT_EQ(m["judged"], "overlap");
+    EXPECT_TRUE(m["trans_err_start_m"].is_number());
+    EXPECT_TRUE(m["rot_err_start_deg"].is_number());
+  }
+}
+
 // Faults on the bus and a firmware reboot: the run goes on, what was injected is counted.
 TEST(SimRun, SurvivesFrameLossAndAReboot) {
   RunOptions o = small_run("faults", server::Strategy::kMuiTare, 2, 40);
