@@ -6,6 +6,7 @@
 #include <unordered_map>
 
 #include "server/explore/global/global_planner.hpp"
+#include "server/explore/graph/incremental_nav_graph.hpp"
 #include "server/explore/graph/nav_graph.hpp"
 #include "server/explore/local/local_planner.hpp"
 #include "server/explore/world/grid_alignment.hpp"
@@ -52,7 +53,10 @@ VisitLedgerConfig ledger_config(const ExploreConfig& c) {
 }  // namespace
 
 SubmapPlanner::SubmapPlanner(const ExploreConfig& config)
-    : config_(config), world_(std::make_unique<WorldModel>(config)), ledger_(ledger_config(config)) {}
+    : config_(config),
+      world_(std::make_unique<WorldModel>(config)),
+      nav_(std::make_unique<IncrementalNavGraph>(config)),
+      ledger_(ledger_config(config)) {}
 SubmapPlanner::~SubmapPlanner() = default;
 SubmapPlanner::SubmapPlanner(SubmapPlanner&&) noexcept = default;
 SubmapPlanner& SubmapPlanner::operator=(SubmapPlanner&&) noexcept = default;
@@ -122,7 +126,8 @@ PathResult SubmapPlanner::plan_path(const Eigen::Vector3d& from_M, const Eigen::
     return r;
   }
   world_->update();
-  const NavGraph nav = build_nav_graph(*world_);
+  nav_->update(*world_);
+  const NavGraph nav = canonical_nav_graph(nav_->nav());
   const int s = nav.find_node(to_G(from_M), kGroundBelowPose, kGroundAbovePose, kGroundSearchCells);
   const int t = nav.find_node(to_G(to_M), kGroundBelowPose, kGroundAbovePose, kGroundSearchCells);
   if (s < 0 || t < 0) {
@@ -237,7 +242,11 @@ PlanResult SubmapPlanner::plan(double now_s, std::span<const AgentId> agent_ids,
   ++plan_count_;
   const auto t_world = std::chrono::steady_clock::now();
   world_->update();
-  const NavGraph nav = build_nav_graph(*world_);
+  // The graph's edges from the incremental update (only what the scans changed), numbered as a build from
+  // scratch numbers them, so that plans stay what they were (the planners break ties by node id; with the
+  // incremental numbering the oracle runs moved, docs/explore.md); the roadmap is rebuilt from it.
+  nav_->update(*world_);
+  const NavGraph nav = canonical_nav_graph(nav_->nav());
   const Roadmap roadmap = build_roadmap(nav, std::max(1, static_cast<int>(std::lround(config_.roadmap_block_m / config_.column_size_m))));
   result.world_ms = ms_since(t_world);
 

@@ -24,6 +24,7 @@
 namespace muitare::explore {
 
 class WorldModel;
+class IncrementalNavGraph;
 struct NavGraph;
 struct Roadmap;
 
@@ -79,6 +80,7 @@ class SubmapPlanner {
   bool grid_fixed_ = false;
   Eigen::Matrix3d R_G_M_ = Eigen::Matrix3d::Identity();
   std::unique_ptr<WorldModel> world_;
+  std::unique_ptr<IncrementalNavGraph> nav_;  // kept up to date with world_ (only what changed per plan)
   std::map<AgentId, AgentState> agents_;
   double last_plan_s_ = -1e300;
   uint64_t plan_count_ = 0;

@@ -312,4 +312,59 @@ void IncrementalNavGraph::update_roadmap() {
   }
 }
 
+NavGraph canonical_nav_graph(const NavGraph& in) {
+  std::vector<std::pair<uint64_t, NavGraph::Levels>> columns;
+  columns.reserve(static_cast<size_t>(in.live_nodes()));
+  in.levels.for_each([&](int cx, int cy, const NavGraph::Levels& l) {
+    if (l.count > 0) columns.emplace_back(pack_key({cx, cy, 0}), l);
+  });
+  std::sort(columns.begin(), columns.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
+  NavGraph out;
+  out.res = in.res;
+  std::vector<int> new_id(in.graph.size(), -1);
+  std::vector<int> old_id;
+  old_id.reserve(static_cast<size_t>(in.live_nodes()));
+  for (const auto& [key, l] : columns) {
+    const Index3 ci = unpack_key(key);
+    NavGraph::Levels& nl = out.levels.get(ci.x, ci.y);
+    nl.first = static_cast<int>(old_id.size());
+    nl.count = l.count;
+    for (int k = 0; k < l.count; ++k) {
+      new_id[l.first + k] = static_cast<int>(old_id.size());
+      old_id.push_back(l.first + k);
+    }
+  }
+  const int n = static_cast<int>(old_id.size());
+  out.live = n;
+  out.graph.pos.resize(n);
+  out.ix.resize(n);
+  out.iy.resize(n);
+  out.frontier.resize(n);
+  out.near_obstacle.resize(n);
+  out.steep.resize(n);
+  out.tight.resize(n);
+  out.alive.assign(n, 1);
+  out.graph.offsets.resize(n + 1);
+  out.graph.targets.resize(static_cast<size_t>(NavGraph::kSlots) * n);
+  out.graph.costs.resize(static_cast<size_t>(NavGraph::kSlots) * n);
+  for (int u = 0; u < n; ++u) {
+    const int o = old_id[u];
+    out.graph.pos[u] = in.graph.pos[o];
+    out.ix[u] = in.ix[o];
+    out.iy[u] = in.iy[o];
+    out.frontier[u] = in.frontier[o];
+    out.near_obstacle[u] = in.near_obstacle[o];
+    out.steep[u] = in.steep[o];
+    out.tight[u] = in.tight[o];
+    out.graph.offsets[u] = NavGraph::kSlots * u;
+    for (int s = 0; s < NavGraph::kSlots; ++s) {
+      const int t = in.graph.targets[NavGraph::kSlots * o + s];
+      out.graph.targets[NavGraph::kSlots * u + s] = t < 0 ? -1 : new_id[t];
+      out.graph.costs[NavGraph::kSlots * u + s] = t < 0 ? 0.f : in.graph.costs[NavGraph::kSlots * o + s];
+    }
+  }
+  out.graph.offsets[n] = NavGraph::kSlots * n;
+  return out;
+}
+
 }  // namespace muitare::explore

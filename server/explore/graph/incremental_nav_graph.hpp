@@ -20,6 +20,12 @@
 
 namespace muitare::explore {
 
+// The graph renumbered as build_nav_graph() numbers it (columns by packed key, levels by height; freed ids
+// dropped): the same arrays, id for id, as a build from scratch of the same world. The planners break ties
+// by node id, so planning on this copy keeps their plans what they were while the edges (the costly part of
+// a build) come from the incremental update. O(nodes) plus a sort of the columns.
+NavGraph canonical_nav_graph(const NavGraph& nav);
+
 class IncrementalNavGraph {
  public:
   explicit IncrementalNavGraph(const ExploreConfig& config);

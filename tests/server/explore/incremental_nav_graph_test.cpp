@@ -89,6 +89,27 @@ void expect_same_as_scratch(WorldModel& world, IncrementalNavGraph& inc) {
   const Roadmap scratch_rm = build_roadmap(scratch, block_cells(world.config()));
   ASSERT_TRUE(canonical(inc.nav()) == canonical(scratch));
   ASSERT_TRUE(canonical(inc.nav(), inc.roadmap()) == canonical(scratch, scratch_rm));
+  // Renumbered, it is the scratch graph id for id (what SubmapPlanner plans on).
+  const NavGraph same = canonical_nav_graph(inc.nav());
+  ASSERT_EQ(same.graph.pos, scratch.graph.pos);
+  ASSERT_EQ(same.graph.offsets, scratch.graph.offsets);
+  ASSERT_EQ(same.graph.targets, scratch.graph.targets);
+  ASSERT_EQ(same.graph.costs, scratch.graph.costs);
+  ASSERT_EQ(same.ix, scratch.ix);
+  ASSERT_EQ(same.iy, scratch.iy);
+  ASSERT_EQ(same.frontier, scratch.frontier);
+  ASSERT_EQ(same.near_obstacle, scratch.near_obstacle);
+  ASSERT_EQ(same.steep, scratch.steep);
+  ASSERT_EQ(same.tight, scratch.tight);
+  ASSERT_EQ(same.alive, scratch.alive);
+  ASSERT_EQ(same.live_nodes(), scratch.live_nodes());
+  for (int u = 0; u < scratch.graph.size(); ++u) {
+    const NavGraph::Levels* a = same.levels.find(scratch.ix[u], scratch.iy[u]);
+    const NavGraph::Levels* b = scratch.levels.find(scratch.ix[u], scratch.iy[u]);
+    ASSERT_TRUE(a != nullptr && b != nullptr);
+    ASSERT_EQ(a->first, b->first);
+    ASSERT_EQ(a->count, b->count);
+  }
 }
 
 TEST(IncrementalNavGraph, EqualsScratchWhileScanningTwoFloors) {
