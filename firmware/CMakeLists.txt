@@ -5,6 +5,10 @@ add_library(muitare_firmware STATIC
   core/agent.cpp
   core/follow/path_follower.cpp
   core/link/server_link.cpp
+  core/safety/blocked_recovery.cpp
+  core/safety/corridor.cpp
+  core/safety/detour.cpp
+  core/safety/obstacle_memory.cpp
   core/scan/voxel_downsampler.cpp
   core/sched/scheduler.cpp
 )

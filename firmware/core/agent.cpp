@@ -48,9 +48,32 @@ const char* to_string(AgentState s) {
 Agent::Agent(can::Port& server_port, Drive& drive, TickSource* ticks)
     : port_(server_port), drive_(drive), ticks_(ticks) {}
 
+namespace {
+// A path that ends within this distance past the obstacle that holds the robot counts as reached.
+constexpr float kGoalSlackM = 0.5f;
+constexpr float kDetourPassedM = 0.6f;     // a detour is done this close to its second waypoint
+constexpr float kDetourRoomM = 0.6f;       // bumper to obstacle needed to turn out of the way
+constexpr float kDetourLookM = 2.0f;       // resuming with an obstacle this close ahead: try a detour
+constexpr float kDetourMps = 0.8f;         // speed limit on the detour's side legs
+constexpr TimeUs kDetourMaxUs = 20'000'000;
+constexpr float kDetourPathNearM = 1.5f;   // a new path passing this close to the obstacle gets the detour too
+
+bool valid(const SafetyConfig& s) {
+  const float pos[] = {s.max_height_m, s.window_m, s.half_width_m, s.front_m, s.rear_m, s.look_m, s.backoff_mps};
+  for (float v : pos)
+    if (!fmath::is_finite(v) || !(v > 0.0f)) return false;
+  const float nonneg[] = {s.base_height_m + 10.0f, s.min_height_m + 10.0f, s.ground_slope, s.blind_radius_m, s.side_margin_m,
+                          s.stop_gap_m, s.reaction_s, s.stall_min_mps, s.stall_ratio, s.backoff_m, s.progress_reset_m};
+  for (float v : nonneg)
+    if (!fmath::is_finite(v) || !(v >= 0.0f)) return false;
+  return s.max_height_m > s.min_height_m && s.window_m <= 20.0f;
+}
+}  // namespace
+
 Status Agent::init(const AgentConfig& cfg, TimeUs now) {
   initialized_ = false;
   const Pose3f& m = cfg.T_base_sensor;
+  if (!valid(cfg.safety)) return Status::kInvalidArgument;
   if (!plausible(m) || cfg.scan.max_range_m > 300.0f || cfg.link.bandwidth_bytes_per_s == 0 ||
       cfg.link.points_per_chunk > config::kPointsPerChunk ||
       static_cast<size_t>(cfg.link.points_per_chunk) * protocol::kMaxChunksPerKeyframe < config::kMaxKeyframePoints ||
@@ -78,8 +101,20 @@ Status Agent::init(const AgentConfig& cfg, TimeUs now) {
   st = scheduler_.add(s.link_period_us, s.link_budget_ticks, &Agent::link_task, this, nullptr);
   if (st == Status::kOk) st = scheduler_.add(s.control_period_us, s.control_budget_ticks, &Agent::control_task, this, nullptr);
   if (st == Status::kOk) st = scheduler_.add(s.keyframe_period_us, s.keyframe_budget_ticks, &Agent::keyframe_task, this, nullptr);
+  // The safety task evaluates the corridor at the control rate; the control task of the next period
+  // reads its result (20 ms old at most, inside SafetyConfig::reaction_s).
+  if (st == Status::kOk) st = scheduler_.add(s.control_period_us, 0, &Agent::safety_task, this, nullptr);
   if (st != Status::kOk) return st;
   scheduler_.start(now);
+  obstacles_.configure(cfg_.safety, cfg_.T_base_sensor);
+  clearance_ = Clearance{cfg_.safety.look_m, cfg_.safety.look_m, 0};
+  stall_.configure(cfg_.safety);
+  recovery_.configure(cfg_.safety, static_cast<uint32_t>(cfg_.node_id) * 65537u ^ cfg_.session);
+  follower_.set_speed_cap(1e9f);
+  drive_stalled_ = was_stalled_ = was_capped_ = have_safety_pose_ = false;
+  path_reasons_ = 0;
+  detour_active_ = false;
+  last_phase_ = RecoveryPhase::kFollowing;
 
   counters_ = AgentCounters{};
   counters_at_heartbeat_ = AgentCounters{};
@@ -153,6 +188,7 @@ void Agent::on_end_of_scan(TimeUs stamp) {
   if (!path_accepted_ && unplanned != 0 && have_keyframe_stamp_ && stamp >= last_keyframe_stamp_ &&
       stamp - last_keyframe_stamp_ >= unplanned)
     selector_.force_next();
+  if (cfg_.safety.enabled && have_odom_) obstacles_.add_scan(downsampler_, T_A_B_, stamp, counters_.safety);
   const bool forced = selector_.forced();
   if (!have_odom_) {
     ++k.skipped_no_pose;
@@ -208,6 +244,121 @@ void Agent::step(TimeUs now) {
 void Agent::link_task(void* self, TimeUs now) { static_cast<Agent*>(self)->run_link(now); }
 void Agent::control_task(void* self, TimeUs now) { static_cast<Agent*>(self)->run_control(now); }
 void Agent::keyframe_task(void* self, TimeUs now) { static_cast<Agent*>(self)->run_keyframe(now); }
+void Agent::safety_task(void* self, TimeUs now) { static_cast<Agent*>(self)->run_safety(now); }
+
+void Agent::run_safety(TimeUs) {
+  if (!cfg_.safety.enabled || !have_odom_) return;
+  clearance_ = corridor_clearance(obstacles_.points(), obstacles_.size(), planar(T_A_B_), follower_.curvature(), cfg_.safety);
+  follower_.set_speed_cap(stopping_speed(clearance_.ahead_m, cfg_.safety, cfg_.follower.max_decel_mps2));
+}
+
+bool Agent::try_detour(const Pose2f& pose, TimeUs now) {
+  const SafetyConfig& sc = cfg_.safety;
+  const float obstacle_m = clearance_.ahead_m + sc.front_m;
+  float sn, cs;
+  fmath::sincos(pose.yaw, sn, cs);
+  const uint16_t j = follower_.index_ahead(obstacle_m + 1.0f + 2.0f * sc.rear_m + 1.0f);
+  const DetourPlan d = plan_detour(obstacles_.points(), obstacles_.size(), pose, obstacle_m, follower_.waypoint(j), sc);
+  if (!d.found) return false;
+  detour_w1_ = d.w1;
+  detour_w2_ = d.w2;
+  detour_obstacle_ = ObstaclePoint{pose.x + cs * obstacle_m, pose.y + sn * obstacle_m, 0};
+  if (!splice_detour(pose, j, true)) return false;
+  detour_active_ = true;
+  detour_until_ = now + kDetourMaxUs;
+  ++counters_.safety.detours;
+  return true;
+}
+
+// The current path becomes: here -> (w1) -> w2 -> the path from rejoin_index on, same sequence number.
+bool Agent::splice_detour(const Pose2f& pose, uint16_t j, bool with_w1) {
+  PathCommand& p = path_cmd_;
+  p.seq = follower_.seq();
+  p.speed_limit_mps = 0.0f;
+  uint16_t n = 0;
+  p.waypoints[n++] = Waypoint{pose.x, pose.y, 0.0f};
+  if (with_w1) p.waypoints[n++] = Waypoint{detour_w1_.x, detour_w1_.y, kDetourMps};
+  p.waypoints[n++] = Waypoint{detour_w2_.x, detour_w2_.y, kDetourMps};
+  for (uint16_t i = j; i < follower_.count() && n < config::kMaxPathWaypoints; ++i) p.waypoints[n++] = follower_.waypoint(i);
+  p.count = n;
+  return follower_.reshape(p) == Status::kOk;
+}
+
+// After the follower's step: stall check, then the recovery machine, which may replace the command.
+VelocityCommand Agent::apply_safety(const VelocityCommand& cmd, TimeUs now, TimeUs dt_us) {
+  SafetyCounters& c = counters_.safety;
+  const Pose2f pose = planar(T_A_B_);
+  float moved = 0.0f, forward_mps = 0.0f, yaw_rps = 0.0f;
+  if (have_safety_pose_ && dt_us > 0) {
+    const float dx = pose.x - safety_pose_.x, dy = pose.y - safety_pose_.y;
+    float sn, cs;
+    fmath::sincos(pose.yaw, sn, cs);
+    moved = fmath::sqrt(dx * dx + dy * dy);
+    const float dt = static_cast<float>(static_cast<uint32_t>(dt_us)) * 1e-6f;
+    forward_mps = (cs * dx + sn * dy) / dt;
+    yaw_rps = fmath::wrap_pi(pose.yaw - safety_pose_.yaw) / dt;
+  }
+  safety_pose_ = pose;
+  have_safety_pose_ = true;
+  // The command of the previous step is what the drive executed during this one.
+  const bool stalled =
+      stall_.step(last_command_.forward_mps, forward_mps, dt_us, last_command_.yaw_rate_rps, yaw_rps) || drive_stalled_;
+  if (stalled && !was_stalled_) ++c.stalls;
+  was_stalled_ = stalled;
+  if (follower_.capped() && !was_capped_) ++c.slowdowns;
+  was_capped_ = follower_.capped();
+  bool held = follower_.held_by_cap();
+  if (detour_active_) {
+    const float dx = detour_w2_.x - pose.x, dy = detour_w2_.y - pose.y;
+    if (dx * dx + dy * dy < kDetourPassedM * kDetourPassedM || now >= detour_until_ || !follower_.active()) detour_active_ = false;
+  }
+  if (held && follower_.remaining_m() <= clearance_.ahead_m + kGoalSlackM) {
+    // The path ends at (or just past) what holds the robot: a viewpoint by a wall. That is arrival.
+    follower_.complete_here();
+    ++counters_.follower.paths_completed;
+    ++c.completed_short;
+    held = false;
+  }
+  // Held afresh (or again after a back-off), no detour under way: look for a way round before waiting and
+  // backing off, if there is room to turn (else the back-off makes it; a detour is dropped by a back-off).
+  // After a back-off, as the path resumes with the obstacle still ahead, is the other moment to look.
+  if (recovery_.phase() == RecoveryPhase::kBackingOff) detour_active_ = false;
+  const bool resuming = last_phase_ == RecoveryPhase::kWaiting && recovery_.phase() == RecoveryPhase::kFollowing &&
+                        follower_.active() && clearance_.ahead_m < kDetourLookM;
+  last_phase_ = recovery_.phase();
+  if ((held || resuming) && !detour_active_ && recovery_.phase() == RecoveryPhase::kFollowing &&
+      clearance_.ahead_m >= kDetourRoomM && try_detour(pose, now))
+    held = false;
+  if (held) path_reasons_ |= protocol::kReasonObstacle;
+  if (stalled && follower_.active()) path_reasons_ |= protocol::kReasonStall;
+
+  RecoveryInput in;
+  in.now = now;
+  in.following = follower_.active();
+  in.held = held;
+  in.stalled = stalled;
+  in.moved_m = moved;
+  in.behind_m = clearance_.behind_m;
+  const RecoveryOutput out = recovery_.step(in, c);
+  if (out.report_blocked) {
+    protocol::PathEvent ev;
+    ev.sequence = follower_.seq();
+    ev.event = protocol::PathEventKind::kBlocked;
+    ev.reasons = path_reasons_;
+    ev.backoffs = cfg_.safety.max_backoffs;
+    ev.session = cfg_.session;
+    ++c.paths_blocked;
+    if (!link_.send_path_event(port_, ev, counters_.link)) ++c.blocked_reports_failed;
+    follower_.stop();  // the sequence stays: only a newer path is taken
+    path_reasons_ = 0;
+  }
+  if (!out.override) return cmd;
+  follower_.reset_speed();  // after the manoeuvre, accelerate from standstill
+  stall_.reset();
+  VelocityCommand o;
+  o.forward_mps = out.forward_mps;
+  return o;
+}
 
 void Agent::run_link(TimeUs now) {
   link_.receive(port_, now, inbox_, counters_.link);
@@ -333,6 +484,19 @@ void Agent::handle_path(const protocol::Path& p, TimeUs now) {
     if (ack.code == Status::kOk) {
       ++f.paths_accepted;
       path_accepted_ = true;
+      // A detour under way: the server's new path (planned without the obstacle) gets it spliced in
+      // again when it still leads past the obstacle.
+      if (detour_active_ && cfg_.safety.enabled && have_odom_) {
+        bool near = false;
+        for (uint16_t i = 0; i < follower_.count() && !near; ++i) {
+          const float dx = follower_.waypoint(i).x - detour_obstacle_.x, dy = follower_.waypoint(i).y - detour_obstacle_.y;
+          near = dx * dx + dy * dy < kDetourPathNearM * kDetourPathNearM;
+        }
+        const Pose2f pose = planar(T_A_B_);
+        const float dx = detour_w2_.x - pose.x, dy = detour_w2_.y - pose.y;
+        if (!near || !splice_detour(pose, follower_.index_ahead(fmath::sqrt(dx * dx + dy * dy) + 1.0f), false))
+          detour_active_ = false;
+      }
     } else if (ack.code == Status::kStale) {
       ++f.paths_rejected_stale;
     } else {
@@ -390,6 +554,9 @@ void Agent::run_control(TimeUs now) {
     const bool was_active = follower_.active();
     cmd = follower_.step(planar(T_A_B_), static_cast<float>(static_cast<uint32_t>(dt_us)) * 1e-6f);
     if (was_active && follower_.completed()) ++f.paths_completed;
+    if (cfg_.safety.enabled) cmd = apply_safety(cmd, now, dt_us);
+  } else {
+    have_safety_pose_ = false;
   }
   last_command_ = cmd;
   drive_.command(cmd.forward_mps, cmd.yaw_rate_rps);

@@ -9,8 +9,11 @@
 //   keyframe task ─► TokenBucket (bandwidth budget) ─► ServerLink: keyframe chunks over ISO-TP to node 0
 //   link task     ◄─ ServerLink: paths (ISO-TP), control commands (e-stop / release), server liveness;
 //                 ─► heartbeat and OdometryPose at fixed rates
-//   control task  ─► PathFollower (pure pursuit) ─► Drive::command(v, w); zero on watchdog / e-stop /
-//                     no path / stale odometry
+//   control task  ─► PathFollower (pure pursuit, speed capped by the safety layer) ─► BlockedRecovery
+//                     (back-off / wait overrides; blocked paths dropped and reported as PathEvent)
+//                     ─► Drive::command(v, w); zero on watchdog / e-stop / no path / stale odometry
+//   safety task   ─► ObstacleMemory (lidar obstacles from each scan's voxels, at end of scan) ─► corridor
+//                     clearance along the follower's arc ─► the follower's speed cap for the next step
 //
 // Time is injected: every input carries its TimeUs and step(now) runs the scheduler's due tasks
 // (control 50 Hz, link 500 Hz, keyframe 100 Hz by default). Nothing blocks, nothing allocates after
@@ -36,6 +39,11 @@
 #include "firmware/core/link/server_link.hpp"
 #include "firmware/core/link/token_bucket.hpp"
 #include "firmware/core/ports.hpp"
+#include "firmware/core/safety/blocked_recovery.hpp"
+#include "firmware/core/safety/corridor.hpp"
+#include "firmware/core/safety/detour.hpp"
+#include "firmware/core/safety/obstacle_memory.hpp"
+#include "firmware/core/safety/stall_detector.hpp"
 #include "firmware/core/scan/voxel_downsampler.hpp"
 #include "firmware/core/sched/scheduler.hpp"
 #include "shared/can/can_port.hpp"
@@ -55,7 +63,7 @@ enum class AgentState : uint8_t {
 const char* to_string(AgentState s);
 
 // Indices into task_stats().
-enum class TaskId : uint8_t { kLink = 0, kControl = 1, kKeyframe = 2 };
+enum class TaskId : uint8_t { kLink = 0, kControl = 1, kKeyframe = 2, kSafety = 3 };
 
 class Agent {
  public:
@@ -86,6 +94,9 @@ class Agent {
     }
     return n;
   }
+  // The drive reports a stall itself (CAN drive: WheelOdometry kWheelStalled or DriveStatus
+  // kFaultMotorStall): ORed with the agent's own commanded-vs-measured check until the next call.
+  void on_drive_stall(bool stalled) { drive_stalled_ = stalled; }
   // Local emergency stop (a button, a bumper): latched like the CAN e-stop, released by the server.
   void emergency_stop();
 
@@ -105,6 +116,9 @@ class Agent {
   // The last (or current) scan's voxel grid: centroids in S, the leaf it ended at.
   const VoxelDownsampler& downsampler() const { return downsampler_; }
   const PathFollower& follower() const { return follower_; }
+  const ObstacleMemory& obstacles() const { return obstacles_; }
+  const Clearance& clearance() const { return clearance_; }
+  RecoveryPhase recovery_phase() const { return recovery_.phase(); }
   size_t keyframes_queued() const { return outbox_.size(); }
   const AgentConfig& config() const { return cfg_; }
 
@@ -112,6 +126,11 @@ class Agent {
   static void link_task(void* self, TimeUs now);
   static void control_task(void* self, TimeUs now);
   static void keyframe_task(void* self, TimeUs now);
+  static void safety_task(void* self, TimeUs now);
+  void run_safety(TimeUs now);
+  VelocityCommand apply_safety(const VelocityCommand& cmd, TimeUs now, TimeUs dt_us);
+  bool try_detour(const Pose2f& pose, TimeUs now);
+  bool splice_detour(const Pose2f& pose, uint16_t rejoin_index, bool with_w1);
   void run_link(TimeUs now);
   void run_control(TimeUs now);
   void run_keyframe(TimeUs now);
@@ -166,6 +185,23 @@ class Agent {
   TokenBucket bucket_;
   PathFollower follower_;
   ServerLink link_;
+  // Safety layer.
+  ObstacleMemory obstacles_;
+  Clearance clearance_{};
+  StallDetector stall_;
+  BlockedRecovery recovery_;
+  bool drive_stalled_ = false;
+  bool was_stalled_ = false;
+  bool was_capped_ = false;
+  bool have_safety_pose_ = false;
+  Pose2f safety_pose_{};      // pose at the previous control step (measured speed, distance moved)
+  uint8_t path_reasons_ = 0;  // PathEventReason bits seen on the current path
+  // A detour round an obstacle (DetourPlan), kept across the server's new paths until passed.
+  bool detour_active_ = false;
+  RecoveryPhase last_phase_ = RecoveryPhase::kFollowing;
+  Waypoint detour_w1_{}, detour_w2_{};
+  ObstaclePoint detour_obstacle_{};
+  TimeUs detour_until_ = 0;
 };
 
 }  // namespace muitare::firmware

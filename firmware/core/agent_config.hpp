@@ -75,6 +75,52 @@ struct FollowerConfig {
   float max_waypoint_gap_m = 50.0f;     // and with waypoints farther apart than this
 };
 
+// The on-board safety layer (firmware/core/safety/, docs/firmware.md "Safety layer"): lidar obstacles
+// in the corridor the robot is about to sweep slow and stop it whatever the server's path says; a robot
+// held by an obstacle or stalled (commanded but not moving) backs off, waits a seeded random time and
+// resumes; after repeated failures it drops the path and reports it blocked (PathEvent). Geometry in
+// the base frame B (x forward, y left, z up); defaults fit the simulator's 0.9 x 0.6 m robot.
+struct SafetyConfig {
+  // Off by default (session 6): with it on, a robot no longer pushes a teammate parked on its path out of
+  // the way, and the server still plans through parked teammates, so one oracle case (loop, 2 agents,
+  // mtare) no longer completes; muitare-sim run --safety on turns it on (docs/firmware.md has the figures).
+  bool enabled = false;             // false: the follower's command goes to the drive unchanged
+  // Obstacle points: voxel centroids of each scan within window_m of the base whose height above the
+  // ground plane under the robot lies in the band [min_height_m + slope x (d - front_m), max_height_m]
+  // (d = horizontal distance from the base). The band's floor rises with distance so a ramp or a terrain
+  // bump ahead (the garage's 9.5 degree ramps, campus bumps up to ~10 degrees) is not an obstacle.
+  float base_height_m = 0.27f;      // base origin above the ground it stands on (simulator: 0.27)
+  float min_height_m = 0.10f;       // lower points are floor (rough ground, noise)
+  float max_height_m = 1.2f;        // higher points are overhangs the robot passes under (planner's clearance)
+  float ground_slope = 0.2f;        // tan of the slope change allowed ahead (11 degrees)
+  float window_m = 3.5f;            // obstacle points farther than this from the base are not kept
+  // A scan cannot see low obstacles near the robot (a VLP-16 at 0.72 m sees a 0.45 m high teammate
+  // only beyond ~1 m): points remembered from earlier scans are kept while nearer than blind_radius_m
+  // (and not older than hold_us); farther ones are forgotten when the next scan sees that ring again.
+  float blind_radius_m = 1.3f;
+  TimeUs hold_us = 4'000'000;
+  // Corridor: the robot's footprint swept along the arc of the follower's curvature.
+  float half_width_m = 0.30f;       // robot half width
+  float side_margin_m = 0.10f;      // corridor half width = half_width_m + side_margin_m
+  float front_m = 0.45f;            // base origin to the front bumper
+  float rear_m = 0.45f;             // base origin to the rear bumper
+  float stop_gap_m = 0.25f;         // stop this far before an obstacle (bumper to obstacle)
+  float reaction_s = 0.2f;          // scan age + control latency, driven at the current speed
+  float look_m = 3.0f;              // corridor length ahead of the bumper that is evaluated
+  // Back-off (BlockedRecovery).
+  TimeUs blocked_wait_us = 1'500'000;  // held by an obstacle this long (plus jitter): back off
+  float stall_min_mps = 0.15f;         // stall: commanded at least this (filtered) ...
+  float stall_ratio = 0.3f;            // ... and measured below this share of it ...
+  TimeUs stall_time_us = 500'000;      // ... for this long
+  float backoff_m = 0.5f;              // reverse this far (odometry), if the rear corridor is free
+  float backoff_mps = 0.3f;
+  TimeUs backoff_timeout_us = 3'000'000;
+  TimeUs resume_delay_us = 1'000'000;  // then wait this long plus a seeded random share of jitter
+  TimeUs jitter_us = 2'000'000;        // (per node and session, so two robots do not mirror each other)
+  uint8_t max_backoffs = 3;            // back-offs without progress before the path is reported blocked
+  float progress_reset_m = 2.0f;       // driven this far along paths since the last back-off: count reset
+};
+
 struct SchedulerConfig {
   TimeUs control_period_us = 20'000;   // 50 Hz trajectory follower
   TimeUs link_period_us = 2'000;       // CAN receive / ISO-TP progress / heartbeat
@@ -99,6 +145,7 @@ struct AgentConfig {
   KeyframeConfig keyframe;
   LinkConfig link;
   FollowerConfig follower;
+  SafetyConfig safety;
   SchedulerConfig scheduler;
 };
 

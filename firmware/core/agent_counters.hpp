@@ -74,11 +74,28 @@ struct LinkCounters {
   uint32_t isotp_errors = 0;        // ISO-TP aborts (timeouts, wrong sequence, overflow)
 };
 
+// The safety layer (firmware/core/safety/): obstacle stops, stalls, back-offs, blocked paths.
+struct SafetyCounters {
+  uint32_t scans = 0;               // scans whose obstacles were taken
+  uint32_t obstacle_points = 0;     // points added (summed over scans)
+  uint32_t points_dropped_full = 0; // obstacle points of a scan beyond kMaxObstaclePoints (not kept)
+  uint32_t slowdowns = 0;           // control steps whose speed the corridor lowered
+  uint32_t stops = 0;               // onsets of an obstacle stop (the corridor held a robot that wanted to go)
+  uint32_t completed_short = 0;     // paths ended as reached, held within 0.5 m of their end (of paths_completed)
+  uint32_t stalls = 0;              // onsets of a drive stall (commanded, not moving; or the drive said so)
+  uint32_t detours = 0;             // ways round an obstacle spliced into the path (DetourPlan)
+  uint32_t backoffs = 0;            // back-off manoeuvres started
+  uint32_t backoffs_rear_blocked = 0; // ... cut short because the rear corridor was not free
+  uint32_t paths_blocked = 0;       // paths dropped and reported blocked (PathEvent) after max_backoffs
+  uint32_t blocked_reports_failed = 0; // PathEvent frames the port refused
+};
+
 struct AgentCounters {
   ScanCounters scan;
   KeyframeCounters keyframe;
   FollowerCounters follower;
   LinkCounters link;
+  SafetyCounters safety;
 };
 
 }  // namespace muitare::firmware

@@ -27,6 +27,10 @@ set(CORE
   ${ROOT}/firmware/core/agent.cpp
   ${ROOT}/firmware/core/follow/path_follower.cpp
   ${ROOT}/firmware/core/link/server_link.cpp
+  ${ROOT}/firmware/core/safety/blocked_recovery.cpp
+  ${ROOT}/firmware/core/safety/corridor.cpp
+  ${ROOT}/firmware/core/safety/detour.cpp
+  ${ROOT}/firmware/core/safety/obstacle_memory.cpp
   ${ROOT}/firmware/core/scan/voxel_downsampler.cpp
   ${ROOT}/firmware/core/sched/scheduler.cpp
   ${ROOT}/firmware/golden/golden_scenario.cpp)

@@ -48,6 +48,8 @@ int main() {
   bench("link_poll_max", static_cast<uint64_t>(link.max_ticks) * k, "instr");
   const auto& kf = agent.task_stats(TaskId::kKeyframe);
   bench("keyframe_task_max", static_cast<uint64_t>(kf.max_ticks) * k, "instr");
+  const auto& safety = agent.task_stats(TaskId::kSafety);
+  bench("safety_task_max", static_cast<uint64_t>(safety.max_ticks) * k, "instr");
   bench("stack_used", mcu_stack_size_bytes() - mcu_stack_unused_bytes(), "B");
   bench("agent_object", sizeof(muitare::firmware::Agent), "B");
   return 0;

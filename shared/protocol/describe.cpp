@@ -119,6 +119,14 @@ size_t describe_frame(const can::Frame& f, char* out, size_t cap) {
                       static_cast<unsigned>(m.done));
       break;
     }
+    case MsgType::kPathEvent: {
+      PathEvent m;
+      if ((s = decode(f, m)) == Status::kOk)
+        return append(out, cap, n, " event=blocked path=%lu reasons=0x%x backoffs=%u session=%u",
+                      static_cast<unsigned long>(m.sequence), static_cast<unsigned>(m.reasons),
+                      static_cast<unsigned>(m.backoffs), static_cast<unsigned>(m.session));
+      break;
+    }
     case MsgType::kControlCommand: {
       ControlCommand m;
       if ((s = decode(f, m)) == Status::kOk)

@@ -52,6 +52,7 @@ enum class MsgType : uint8_t {
   kOdometryPose = 0x11,     // agent -> server, pose of the agent in its own frame A_i
   kAck = 0x12,              // any -> any, acknowledgement or error report
   kKeyframeAck = 0x13,      // server -> agent, which chunks of a keyframe it needs no more
+  kPathEvent = 0x14,        // agent -> server, what became of a path (session 6: blocked)
   kControlCommand = 0x20,   // server -> agent (or broadcast): start/stop/e-stop/return-home
   kVelocityCommand = 0x30,  // agent -> its drive
   kWheelOdometry = 0x31,    // drive -> its agent

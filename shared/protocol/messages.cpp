@@ -176,6 +176,28 @@ Status decode(const can::Frame& f, KeyframeAck& out) {
   return Status::kOk;
 }
 
+// --- PathEvent ---
+can::Frame encode(const PathEvent& m, NodeId src, NodeId dst) {
+  Bits b;
+  b.put(0, 32, m.sequence);
+  b.put(32, 4, static_cast<uint8_t>(m.event));
+  b.put(36, 4, m.reasons);
+  b.put(40, 8, m.backoffs);
+  b.put(48, 16, m.session);
+  return frame_of<PathEvent>(b, src, dst);
+}
+Status decode(const can::Frame& f, PathEvent& out) {
+  Bits b;
+  if (Status s = check<PathEvent>(f, b); s != Status::kOk) return s;
+  if (b.get(32, 4) != static_cast<uint8_t>(PathEventKind::kBlocked) || b.get(48, 16) == 0) return Status::kMalformed;
+  out.sequence = static_cast<uint32_t>(b.get(0, 32));
+  out.event = static_cast<PathEventKind>(b.get(32, 4));
+  out.reasons = static_cast<uint8_t>(b.get(36, 4));
+  out.backoffs = static_cast<uint8_t>(b.get(40, 8));
+  out.session = static_cast<uint16_t>(b.get(48, 16));
+  return Status::kOk;
+}
+
 // --- ControlCommand ---
 can::Frame encode(const ControlCommand& m, NodeId src, NodeId dst) {
   Bits b;
@@ -299,6 +321,7 @@ const char* message_name(MsgType type) {
     case MsgType::kOdometryPose: return "OdometryPose";
     case MsgType::kAck: return "Ack";
     case MsgType::kKeyframeAck: return "KeyframeAck";
+    case MsgType::kPathEvent: return "PathEvent";
     case MsgType::kControlCommand: return "ControlCommand";
     case MsgType::kVelocityCommand: return "VelocityCommand";
     case MsgType::kWheelOdometry: return "WheelOdometry";

@@ -133,6 +133,31 @@ inline constexpr unsigned kKeyframeAckWindowChunks = 8;
 inline constexpr unsigned kKeyframeAckWindows = 32;
 
 // ------------------------------------------------------------------------------------------------
+// PathEvent, agent -> server (session 6): what became of a path the agent had accepted. kBlocked: the
+// agent's safety layer could not get along it (an obstacle in its corridor, or the drive stalled) after
+// its back-offs, so it dropped the path and stands still; the planner should plan around where it is.
+//   bits  0..31  sequence  the path's sequence number (Path::sequence, as in its Ack's detail)
+//   bits 32..35  event     PathEventKind (1..; other values kMalformed)
+//   bits 36..39  reasons   PathEventReason bits (what stopped it)
+//   bits 40..47  backoffs  back-offs the agent made before giving up (saturates at 255)
+//   bits 48..63  session   the agent session the path was planned for (nonzero)
+enum class PathEventKind : uint8_t {
+  kBlocked = 1,
+};
+enum PathEventReason : uint8_t { kReasonObstacle = 1u << 0, kReasonStall = 1u << 1 };
+
+struct PathEvent {
+  static constexpr MsgType kType = MsgType::kPathEvent;
+  static constexpr uint8_t kVersion = 1;
+  static constexpr Priority kPriority = Priority::kStatus;
+  uint32_t sequence = 0;
+  PathEventKind event = PathEventKind::kBlocked;
+  uint8_t reasons = 0;   // PathEventReason bits, 4 bits on the wire
+  uint8_t backoffs = 0;
+  uint16_t session = 0;  // nonzero
+};
+
+// ------------------------------------------------------------------------------------------------
 // ControlCommand, server -> agent (or kBroadcast). The agent answers with an Ack carrying seq.
 //   byte 0      command   Command
 //   byte 1      reserved  0
@@ -263,6 +288,7 @@ can::Frame encode(const Heartbeat& m, NodeId src, NodeId dst);
 can::Frame encode(const OdometryPose& m, NodeId src, NodeId dst);
 can::Frame encode(const Ack& m, NodeId src, NodeId dst);
 can::Frame encode(const KeyframeAck& m, NodeId src, NodeId dst);
+can::Frame encode(const PathEvent& m, NodeId src, NodeId dst);
 can::Frame encode(const ControlCommand& m, NodeId src, NodeId dst);
 can::Frame encode(const VelocityCommand& m, NodeId src, NodeId dst);
 can::Frame encode(const WheelOdometry& m, NodeId src, NodeId dst);
@@ -273,6 +299,7 @@ Status decode(const can::Frame& f, Heartbeat& out);
 Status decode(const can::Frame& f, OdometryPose& out);
 Status decode(const can::Frame& f, Ack& out);
 Status decode(const can::Frame& f, KeyframeAck& out);
+Status decode(const can::Frame& f, PathEvent& out);
 Status decode(const can::Frame& f, ControlCommand& out);
 Status decode(const can::Frame& f, VelocityCommand& out);
 Status decode(const can::Frame& f, WheelOdometry& out);

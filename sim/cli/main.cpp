@@ -19,7 +19,7 @@ void usage() {
                "             [--merge estimated|oracle] [--can fd|classic] [--time-cap S] [--bandwidth B/s]\n"
                "             [--loss P] [--duplicate P] [--reorder P] [--reboot ROBOT@S]... [--bus-off START:DUR]...\n"
                "             [--candump FILE|report] [--scale F] [--placement random|far|near] [--lidar-columns C]\n"
-               "             [--corrupt-paths P] [--stuck-after S] [--completion-rule cells|targets]\n"
+               "             [--corrupt-paths P] [--stuck-after S] [--completion-rule cells|targets] [--safety on|off]\n"
                "             [--name NAME] [--progress auto|off]\n"
                "             a full run: simulator, firmware and server over the in-process CAN bus\n"
                "  hil NAME --bus socketcan:IF|bus:NAME [--agents N] [--seed S] [--scale F] [--duration-s S]\n"

@@ -76,7 +76,7 @@ int run_command(int argc, char** argv) {
   const Flags flags(argc, argv,
                     {"strategy", "agents", "seed", "out", "name", "scale", "merge", "can", "time-cap", "bandwidth",
                      "loss", "duplicate", "reorder", "placement", "lidar-columns", "progress", "candump", "corrupt-paths", "stuck-after",
-                     "completion-rule"});
+                     "completion-rule", "safety"});
   if (flags.positionals().size() != 1)
     throw UsageError("expects one SCENARIO (rooms, loop, campus-patch, campus, garage, mesh:<file>)");
   RunOptions o;
@@ -94,6 +94,9 @@ int run_command(int argc, char** argv) {
   const std::string merge = flags.text("merge", "estimated");
   if (merge != "estimated" && merge != "oracle") throw UsageError("flag --merge: 'estimated' or 'oracle'");
   o.oracle_merge = merge == "oracle";
+  const std::string safety = flags.text("safety", "off");
+  if (safety != "on" && safety != "off") throw UsageError("flag --safety: 'on' or 'off'");
+  o.firmware_safety = safety == "on";
   const std::string can = flags.text("can", "fd");
   if (can != "fd" && can != "classic") throw UsageError("flag --can: 'fd' or 'classic'");
   o.classic_can = can == "classic";

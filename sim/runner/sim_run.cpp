@@ -207,6 +207,7 @@ struct SimRun::Impl {
       // The firmware is stepped once per physics step: its link task runs at that rate.
       r.config.scheduler.link_period_us = static_cast<TimeUs>(options.scenario.physics_dt_s * 1e6);
       r.config.link.can_fd = !options.classic_can;
+      r.config.safety.enabled = options.firmware_safety;
       r.config.link.bandwidth_bytes_per_s = options.bandwidth_bytes_per_s;
       if (r.agent->init(r.config, 0) != Status::kOk) throw std::invalid_argument("firmware configuration rejected");
       for (const auto& f : options.reboots)
@@ -539,10 +540,22 @@ struct SimRun::Impl {
             {"isotp_errors", c.link.isotp_errors},
             {"scan_points_in", c.scan.points_in},
             {"scan_points_accepted", c.scan.accepted},
+            {"safety",
+             {{"obstacle_stops", c.safety.stops},
+              {"slowdowns", c.safety.slowdowns},
+              {"detours", c.safety.detours},
+              {"completed_short", c.safety.completed_short},
+              {"stalls", c.safety.stalls},
+              {"backoffs", c.safety.backoffs},
+              {"backoffs_rear_blocked", c.safety.backoffs_rear_blocked},
+              {"paths_blocked", c.safety.paths_blocked},
+              {"blocked_reports_failed", c.safety.blocked_reports_failed},
+              {"obstacle_points_dropped", c.safety.points_dropped_full}}},
             {"tasks",
              {{"link", task(firmware::TaskId::kLink)},
               {"control", task(firmware::TaskId::kControl)},
-              {"keyframe", task(firmware::TaskId::kKeyframe)}}}};
+              {"keyframe", task(firmware::TaskId::kKeyframe)},
+              {"safety", task(firmware::TaskId::kSafety)}}}};
   }
 
   // Top view of the world (height-shaded, free space tinted) with each robot's true path, its start
@@ -651,6 +664,7 @@ struct SimRun::Impl {
     rep.extra["robots"] = robots_json;
     // Robot-robot contacts summed over robots: one contact between two robots counts for each of them.
     rep.extra["robot_contacts"] = {{"onsets", robot_contact_onsets}, {"seconds", robot_contact_s}};
+    rep.extra["firmware_safety"] = options.firmware_safety;  // the agents' safety layer (--safety on)
     rep.extra["stuck_detection"] = {{"after_s", options.stuck.after_s}, {"radius_m", options.stuck.radius_m}};
     rep.extra["completion_rule"] = completion_rule_name(options.completion_rule);
     nlohmann::json stuck_agents = nlohmann::json::array();

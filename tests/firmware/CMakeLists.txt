@@ -13,6 +13,10 @@ muitare_embedded(test_fw_core)
 muitare_test(test_fw_drive SOURCES core/drive_odometry_test.cpp core/drive_heading_test.cpp LIBS muitare_firmware muitare_protocol Eigen3::Eigen)
 muitare_embedded(test_fw_drive)
 
+# The safety layer: corridor, obstacle memory, recovery, and agents in a ray-cast box world.
+muitare_test(test_fw_safety SOURCES core/safety_test.cpp LIBS muitare_firmware muitare_protocol)
+muitare_embedded(test_fw_safety)
+
 # The whole agent against a fake server; its own binary because it interposes malloc.
 muitare_test(test_fw_agent
   SOURCES core/agent_test.cpp support/malloc_counter.cpp

@@ -31,6 +31,10 @@ Status PathFollower::configure(const FollowerConfig& cfg) {
 
 Status PathFollower::validate(const PathCommand& p) const {
   if (has_seq_ && p.seq <= seq_) return Status::kStale;
+  return check_content(p);
+}
+
+Status PathFollower::check_content(const PathCommand& p) const {
   if (p.count == 0 || p.count > config::kMaxPathWaypoints) return Status::kMalformed;
   if (!fmath::is_finite(p.speed_limit_mps) || p.speed_limit_mps < 0.0f) return Status::kMalformed;
   for (uint16_t i = 0; i < p.count; ++i)
@@ -52,6 +56,23 @@ Status PathFollower::validate(const PathCommand& p) const {
 Status PathFollower::offer(const PathCommand& p) {
   const Status st = validate(p);
   if (st != Status::kOk) return st;
+  accept(p);
+  seq_ = p.seq;
+  has_seq_ = true;
+  return Status::kOk;
+}
+
+Status PathFollower::reshape(const PathCommand& p) {
+  if (!active_) return Status::kEmpty;
+  const Status st = check_content(p);
+  if (st != Status::kOk) return st;
+  const float v = v_;
+  accept(p);
+  v_ = v;  // the robot keeps its speed; the new geometry's limits apply from the next step
+  return Status::kOk;
+}
+
+void PathFollower::accept(const PathCommand& p) {
   // Copy, merging near-duplicate waypoints (a zero-length segment has no direction).
   n_ = 0;
   for (uint16_t i = 0; i < p.count; ++i) {
@@ -84,13 +105,11 @@ Status PathFollower::offer(const PathCommand& p) {
     const float reach = profile_v2_[i + 1] + 2.0f * cfg_.max_decel_mps2 * (s_[i + 1] - s_[i]);
     profile_v2_[i] = fmath::min(vc * vc, reach);
   }
-  seq_ = p.seq;
-  has_seq_ = true;
   seg_ = 0;
+  s_proj_ = 0.0f;
   stop_at_ = next_stop(0);
   active_ = true;
   completed_ = false;
-  return Status::kOk;
 }
 
 void PathFollower::stop() {
@@ -114,6 +133,9 @@ float PathFollower::corner_speed(float turn) const {
 }
 
 VelocityCommand PathFollower::step(const Pose2f& pose, float dt) {
+  capped_ = false;
+  turning_in_place_ = false;
+  wanted_mps_ = 0.0f;
   if (!active_ || !fmath::is_finite(pose.x) || !fmath::is_finite(pose.y) || !fmath::is_finite(pose.yaw)) {
     v_ = 0.0f;
     return {};
@@ -164,6 +186,7 @@ VelocityCommand PathFollower::step(const Pose2f& pose, float dt) {
     stop_at_ = next_stop(stop_at_);
   }
   const float remaining = s_[stop_at_] - s_proj;
+  s_proj_ = s_proj;
 
   // 3. Lookahead point at arc length s_proj + L.
   const float L = fmath::clamp(v_ * cfg_.lookahead_time_s, cfg_.lookahead_min_m, cfg_.lookahead_max_m);
@@ -187,6 +210,12 @@ VelocityCommand PathFollower::step(const Pose2f& pose, float dt) {
   if (fmath::abs(alpha) > cfg_.turn_in_place_rad) {
     // 4a. Facing away: brake, then turn on the spot.
     v_ = fmath::max(0.0f, v_ - cfg_.max_decel_mps2 * dt);
+    if (v_ > speed_cap_) {
+      v_ = speed_cap_;
+      capped_ = true;
+    }
+    turning_in_place_ = true;
+    curvature_ = 0.0f;
     const float w = fmath::min(cfg_.max_yaw_rate_rps, kTurnGainPerS * fmath::abs(alpha));
     out.forward_mps = v_;
     out.yaw_rate_rps = alpha > 0.0f ? w : -w;
@@ -215,6 +244,12 @@ VelocityCommand PathFollower::step(const Pose2f& pose, float dt) {
   // 5. Acceleration limits, then the yaw-rate limit.
   v_ = fmath::clamp(v_des, fmath::max(0.0f, v_ - cfg_.max_decel_mps2 * dt), v_ + cfg_.max_accel_mps2 * dt);
   v_ = fmath::min(v_, config::kTopSpeedMps);
+  wanted_mps_ = v_des;
+  curvature_ = k;
+  if (v_ > speed_cap_) {
+    v_ = speed_cap_;
+    capped_ = true;
+  }
   out.forward_mps = v_;
   out.yaw_rate_rps = fmath::clamp(v_ * k, -cfg_.max_yaw_rate_rps, cfg_.max_yaw_rate_rps);
   return out;

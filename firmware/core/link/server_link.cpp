@@ -160,4 +160,10 @@ void ServerLink::send_ack(can::Port& port, const protocol::Ack& ack, TimeUs, Lin
   send_single(port, protocol::encode(ack, node_, protocol::kServerNode), c);
 }
 
+bool ServerLink::send_path_event(can::Port& port, const protocol::PathEvent& ev, LinkCounters& c) {
+  const uint32_t failures = c.tx_failures;
+  send_single(port, protocol::encode(ev, node_, protocol::kServerNode), c);
+  return c.tx_failures == failures;
+}
+
 }  // namespace muitare::firmware

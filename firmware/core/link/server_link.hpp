@@ -53,6 +53,8 @@ class ServerLink {
   void send_heartbeat(can::Port& port, const protocol::Heartbeat& hb, TimeUs now, LinkCounters& c);
   void send_pose(can::Port& port, const protocol::OdometryPose& pose, LinkCounters& c);
   void send_ack(can::Port& port, const protocol::Ack& ack, TimeUs now, LinkCounters& c);
+  // False when the port refused the frame (counted in tx_failures too).
+  bool send_path_event(can::Port& port, const protocol::PathEvent& ev, LinkCounters& c);
 
   const protocol::isotp::Counters& isotp_counters() const { return isotp_.counters(); }
   uint8_t node() const { return node_; }

@@ -43,6 +43,10 @@ class VoxelDownsampler {
     const float inv_n = 1.0f / static_cast<float>(v.n);
     return Vec3f{v.sx * inv_n, v.sy * inv_n, v.sz * inv_n};
   }
+  // Sum of the points of voxel i (sensor frame) and their number (>= 1): a consumer can range-test a
+  // voxel without the division of centroid() (the safety layer's obstacle window).
+  Vec3f voxel_sum(size_t i) const { return Vec3f{voxels_[i].sx, voxels_[i].sy, voxels_[i].sz}; }
+  uint32_t voxel_points(size_t i) const { return voxels_[i].n; }
   size_t voxel_count() const { return count_; }
   uint8_t level() const { return level_; }
   float leaf_size_m() const { return leaf_m_ * static_cast<float>(1u << level_); }

@@ -99,6 +99,9 @@ class FakeServer {
       } else if (id.type == protocol::MsgType::kAck) {
         protocol::Ack a;
         if (protocol::decode(f, a) == Status::kOk) acks.push_back(a);
+      } else if (id.type == protocol::MsgType::kPathEvent) {
+        protocol::PathEvent e;
+        if (protocol::decode(f, e) == Status::kOk) path_events.push_back(e);
       }
     }
     iso_.step(now, port_);
@@ -146,6 +149,7 @@ class FakeServer {
   std::vector<Chunk> chunks;
   std::vector<protocol::Heartbeat> heartbeats;
   std::vector<protocol::Ack> acks;
+  std::vector<protocol::PathEvent> path_events;
   std::vector<protocol::OdometryPose> poses;
   uint32_t bad_messages = 0;
   bool ack_heartbeats = true;

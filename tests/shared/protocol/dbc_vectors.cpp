@@ -108,6 +108,15 @@ int main() {
     head(f);
     std::printf(" roll=%.9g pitch=%.9g yaw_rate=%.9g stamp_ms=%u\n", double(atd.roll_rad), double(atd.pitch_rad),
                 double(atd.yaw_rate_rps), unsigned(atd.stamp_ms));
+
+    // Session 6, drawn last so the earlier messages' vectors are the ones they were.
+    PathEvent pe{static_cast<uint32_t>(rng()), PathEventKind::kBlocked, static_cast<uint8_t>(rng() % 4),
+                 static_cast<uint8_t>(rng()), static_cast<uint16_t>(1 + rng() % 65535)};
+    f = encode(pe, kAgent, kServerNode);
+    PathEvent ped = decoded<PathEvent>(f);
+    head(f);
+    std::printf(" sequence=%u event=%u reasons=%u backoffs=%u session=%u\n", unsigned(ped.sequence), unsigned(ped.event),
+                unsigned(ped.reasons), unsigned(ped.backoffs), unsigned(ped.session));
   }
   return 0;
 }

@@ -394,5 +394,51 @@ TEST(Messages, KeyframeAckRoundTripAndChecks) {
   EXPECT_EQ(decode(f, ack), Status::kUnsupported);
 }
 
+// PathEvent (session 6): an agent's "this path is blocked" report. Every field round-trips, unknown
+// events, session 0, bad length and version are refused, and describe names it.
+TEST(Messages, PathEventRoundTripAndChecks) {
+  const PathEvent e{0xDEADBEEFu, PathEventKind::kBlocked, kReasonObstacle | kReasonStall, 3, 0x1234};
+  can::Frame f = encode(e, 5, kServerNode);
+  EXPECT_EQ(can::raw_id(f), 0x0D140005u);  // priority 3, version 1, type 0x14, 5 -> 0
+  PathEvent d;
+  ASSERT_EQ(decode(f, d), Status::kOk);
+  EXPECT_EQ(d.sequence, 0xDEADBEEFu);
+  EXPECT_EQ(d.event, PathEventKind::kBlocked);
+  EXPECT_EQ(d.reasons, kReasonObstacle | kReasonStall);
+  EXPECT_EQ(d.backoffs, 3);
+  EXPECT_EQ(d.session, 0x1234);
+  char text[128];
+  describe_frame(f, text, sizeof text);
+  EXPECT_STREQ(text, "PathEvent 5->0 event=blocked path=3735928559 reasons=0x3 backoffs=3 session=4660");
+  for (uint8_t ev : {0, 2, 15}) {
+    can::Frame bad = f;
+    bad.data[4] = static_cast<uint8_t>((bad.data[4] & 0xF0) | ev);
+    EXPECT_EQ(decode(bad, d), Status::kMalformed) << int(ev);
+  }
+  EXPECT_EQ(decode(encode(PathEvent{1, PathEventKind::kBlocked, 0, 0, 0}, 5, kServerNode), d), Status::kMalformed);
+  can::Frame short_frame = f;
+  short_frame.len = 7;
+  EXPECT_EQ(decode(short_frame, d), Status::kMalformed);
+  can::Frame other_version = f;
+  other_version.can_id = (other_version.can_id & ~(0x3u << 24)) | (2u << 24);
+  EXPECT_EQ(decode(other_version, d), Status::kBadVersion);
+  Ack ack;
+  EXPECT_EQ(decode(f, ack), Status::kUnsupported);
+  EXPECT_STREQ(message_name(MsgType::kPathEvent), "PathEvent");
+  // Random payloads under its identifier: refused or decoded to what encodes back to the same bytes.
+  std::mt19937 rng(6);
+  int ok = 0;
+  for (int i = 0; i < 5000; ++i) {
+    can::Frame r = f;
+    for (auto& b : r.data) b = static_cast<uint8_t>(rng());
+    if (decode(r, d) != Status::kOk) continue;
+    ++ok;
+    const can::Frame back = encode(d, 5, kServerNode);
+    EXPECT_EQ(0, std::memcmp(back.data, r.data, 8));
+  }
+  EXPECT_GT(ok, 0);
+  EXPECT_LT(ok, 5000);
+}
+
 }  // namespace
 }  // namespace muitare::protocol
