@@ -4,6 +4,7 @@
 
 #include <cstdint>
 
+#include "server/merge/contradiction_sprt.hpp"
 #include "server/merge/free_space_check.hpp"
 #include "server/merge/scan_context.hpp"
 #include "server/registration/icp.hpp"
@@ -96,6 +97,13 @@ struct MergeConfig {
   // disagree (0 of 2, 3 of 4 in the runs measured); a garage alias between a floor's edge and the deck
   // agreed 36 times and disagreed 12 (25 %).
   double max_history_contradiction_share = 0.2;
+  // Both rules (live and history) also need the counts to be evidence (contradiction_sprt.hpp): the
+  // sequential test of disagreements against agreements (live: the pairs found since detection; history:
+  // the co-located keyframes that matched) at p_true 0.25, p_alias 0.75, alpha 0.01, i.e. disagreements
+  // must outnumber agreements by 5 (ln 100 / ln 3 = 4.2). Session 6: 4 / 4 history and 4 live against
+  // 0 new pairs had rejected true HIL candidates (docs/merge.md, "Session 6"); the planted aliased rooms
+  // (23 against 1) are far beyond it.
+  ContradictionTest contradiction_test;
   // Free-space consistency (mui-tare, free_space_check.hpp): both segments' scans overlaid through T; a
   // transform whose overlaid points fall into space the other agent saw empty in more than this share
   // (measured: true overlaps 2-5 % in the garage and on campus-patch, 10 % for a rebooted agent in the

@@ -340,7 +340,8 @@ struct MergeEngine::Impl {
   bool contradicted(const Candidate& c) const {
     const int confirmed = c.L() - c.detected_L;
     return c.contradictions >= cfg.min_contradictions &&
-           c.contradictions > cfg.max_contradiction_share * (c.contradictions + confirmed);
+           c.contradictions > cfg.max_contradiction_share * (c.contradictions + confirmed) &&
+           contradiction_significant(c.contradictions, confirmed, cfg.contradiction_test);
   }
 
   // Distinctive pairs of the overlap, judged now, with everything both segments have seen since the pairs
@@ -459,7 +460,8 @@ struct MergeEngine::Impl {
     const HistoryCheck h = check_history(c);
     c.history_agree = h.agree;
     c.history_disagree = h.disagree;
-    return h.disagree >= cfg.min_contradictions && h.disagree > cfg.max_history_contradiction_share * (h.disagree + h.agree);
+    return h.disagree >= cfg.min_contradictions && h.disagree > cfg.max_history_contradiction_share * (h.disagree + h.agree) &&
+           contradiction_significant(h.disagree, h.agree, cfg.contradiction_test);
   }
 
   enum class Detection : uint8_t { kCreated, kInvalid, kSuppressed };

@@ -71,6 +71,9 @@ int main(int argc, char** argv) {
       if (name == "rejection_memory_s") field = &cfg.rejection_memory_s;
       if (name == "min_overlap_extent_m") field = &cfg.min_overlap_extent_m;
       if (name == "max_history_contradiction_share") field = &cfg.max_history_contradiction_share;
+      if (name == "contradiction_p_true") field = &cfg.contradiction_test.p_true;
+      if (name == "contradiction_p_alias") field = &cfg.contradiction_test.p_alias;
+      if (name == "contradiction_alpha") field = &cfg.contradiction_test.alpha;
       if (name == "merge_icp_final_voxel_m") field = &cfg.merge_icp_final_voxel_m;
       if (name == "max_free_space_violation_share") field = &cfg.max_free_space_violation_share;
       if (name == "min_horizontal_observability") field = &cfg.min_horizontal_observability;
