@@ -55,7 +55,7 @@ VisitLedgerConfig ledger_config(const ExploreConfig& c) {
 SubmapPlanner::SubmapPlanner(const ExploreConfig& config)
     : config_(config),
       world_(std::make_unique<WorldModel>(config)),
-      nav_(std::make_unique<IncrementalNavGraph>(config)),
+      nav_(std::make_unique<IncrementalNavGraph>(config, /*keep_roadmap=*/false)),
       ledger_(ledger_config(config)) {}
 SubmapPlanner::~SubmapPlanner() = default;
 SubmapPlanner::SubmapPlanner(SubmapPlanner&&) noexcept = default;

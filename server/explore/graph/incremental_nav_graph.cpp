@@ -13,8 +13,9 @@ constexpr int kCompactMinFreed = 4096;
 constexpr int kCompactFreedShare = 4;  // 1/4
 }  // namespace
 
-IncrementalNavGraph::IncrementalNavGraph(const ExploreConfig& config)
+IncrementalNavGraph::IncrementalNavGraph(const ExploreConfig& config, bool keep_roadmap)
     : config_(config),
+      keep_roadmap_(keep_roadmap),
       rule_(config),
       block_cells_(std::max(1, static_cast<int>(std::lround(config.roadmap_block_m / config.column_size_m)))) {
   nav_.res = config.column_size_m;
@@ -34,7 +35,7 @@ void IncrementalNavGraph::update(WorldModel& world) {
   } else {
     update_columns(world, changed);
   }
-  update_roadmap();
+  if (keep_roadmap_) update_roadmap();
 }
 
 void IncrementalNavGraph::rebuild(const WorldModel& world) {
@@ -169,6 +170,7 @@ IncrementalNavGraph::Block& IncrementalNavGraph::block_of_column(int cx, int cy)
 }
 
 void IncrementalNavGraph::mark_block(int cx, int cy) {
+  if (!keep_roadmap_) return;
   Block& b = block_of_column(cx, cy);
   if (b.patch_stamp == stamp_) return;
   b.patch_stamp = stamp_;

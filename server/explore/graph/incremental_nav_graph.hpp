@@ -28,7 +28,9 @@ NavGraph canonical_nav_graph(const NavGraph& nav);
 
 class IncrementalNavGraph {
  public:
-  explicit IncrementalNavGraph(const ExploreConfig& config);
+  // keep_roadmap false: the roadmap is not maintained (roadmap() stays empty), for a caller that builds it
+  // from canonical_nav_graph() anyway (SubmapPlanner); saves its upkeep (3.4 % of a garage run's CPU).
+  explicit IncrementalNavGraph(const ExploreConfig& config, bool keep_roadmap = true);
 
   void update(WorldModel& world);
 
@@ -65,6 +67,7 @@ class IncrementalNavGraph {
   int allocate_patch();
 
   ExploreConfig config_;
+  bool keep_roadmap_;
   NavEdgeRule rule_;
   int block_cells_;
   NavGraph nav_;

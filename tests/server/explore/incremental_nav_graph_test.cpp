@@ -82,13 +82,14 @@ int block_cells(const ExploreConfig& cfg) {
 }
 
 // After world.update(): the incremental graph and roadmap against the ones built from scratch.
-void expect_same_as_scratch(WorldModel& world, IncrementalNavGraph& inc) {
+void expect_same_as_scratch(WorldModel& world, IncrementalNavGraph& inc, bool with_roadmap = true) {
   world.update();
   inc.update(world);
   const NavGraph scratch = build_nav_graph(world);
   const Roadmap scratch_rm = build_roadmap(scratch, block_cells(world.config()));
   ASSERT_TRUE(canonical(inc.nav()) == canonical(scratch));
-  ASSERT_TRUE(canonical(inc.nav(), inc.roadmap()) == canonical(scratch, scratch_rm));
+  if (with_roadmap) ASSERT_TRUE(canonical(inc.nav(), inc.roadmap()) == canonical(scratch, scratch_rm));
+  else ASSERT_EQ(inc.roadmap().graph.size(), 0);
   // Renumbered, it is the scratch graph id for id (what SubmapPlanner plans on).
   const NavGraph same = canonical_nav_graph(inc.nav());
   ASSERT_EQ(same.graph.pos, scratch.graph.pos);
@@ -146,6 +147,23 @@ TEST(IncrementalNavGraph, EqualsScratchWhileScanningTwoFloors) {
   DijkstraSearch d;
   d.run_all(inc.roadmap().graph, inc.roadmap().node_of_fine[down]);
   EXPECT_LT(d.dist(inc.roadmap().node_of_fine[up]), kInfCost);
+}
+
+// Without its roadmap (SubmapPlanner builds the roadmap from the renumbered graph) the graph is the same.
+TEST(IncrementalNavGraph, WithoutRoadmapTheGraphStillEqualsScratch) {
+  const test::SyntheticWorld building = test::SyntheticWorld::two_floors();
+  ExploreConfig cfg;
+  WorldModel world(cfg);
+  IncrementalNavGraph inc(cfg, /*keep_roadmap=*/false);
+  test::Lidar lidar;
+  lidar.azimuth_step_deg = 2;
+  for (double x = 3; x <= 27; x += 3) {
+    Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+    T.translation() = Eigen::Vector3d(x, 6, 1);
+    world.add_scan(T, building.scan(T, lidar, 12, nullptr));
+    expect_same_as_scratch(world, inc, /*with_roadmap=*/false);
+    if (HasFatalFailure()) return;
+  }
 }
 
 // Random clutter: columns gain and lose ground levels all the time (a point just above a floor takes its
