@@ -51,6 +51,13 @@ void Server::step(TimeUs now) {
     start_unheard_agents(now);
   }
   for (const auto& kf : link_->take_keyframes()) ingest(kf);
+  // A blocked agent stands still without a path: plan now rather than at the next period. (The planner
+  // does not yet know what blocked it; the agent's own detour handles a teammate in the way.)
+  for (const auto& blocked : link_->take_blocked_paths()) {
+    (void)blocked;
+    ++stats_.paths_blocked;
+    replan_now_ = true;
+  }
 
   if (replan_now_ || now_s - last_plan_s_ >= config_.replan_period_s) {
     replan_now_ = false;

@@ -64,6 +64,7 @@ struct ServerStats {
   uint64_t starts_sent = 0;     // kStart commands, the first per session included
   uint64_t starts_resent = 0;   // of those, repeats for an agent still idle (its kStart was lost)
   uint64_t starts_unheard = 0;  // of those, to an exploring agent of which no keyframe came (restarted server)
+  uint64_t paths_blocked = 0;   // agents that gave a path up (PathEvent kBlocked): each replans at once
 };
 
 class Server {

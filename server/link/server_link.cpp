@@ -1,5 +1,6 @@
 #include "server/link/server_link.hpp"
 
+#include <algorithm>
 #include <vector>
 
 #include "shared/protocol/keyframe_codec.hpp"
@@ -111,6 +112,19 @@ void ServerLink::handle_frame(const can::Frame& f, TimeUs now) {
         if (it != delivery_.end()) it->second.on_ack(ack.detail, ack.code);
       } else if (ack.acked_type == proto::MsgType::kControlCommand) {
         ++counters_.command_acks;
+      }
+      break;
+    }
+    case proto::MsgType::kPathEvent: {
+      proto::PathEvent ev;
+      if (!proto::is_agent(id.src)) ++counters_.unknown_sender;
+      else if (proto::decode(f, ev) != Status::kOk) ++counters_.decode_errors;
+      else if (ev.event == proto::PathEventKind::kBlocked) {
+        ++counters_.paths_blocked;
+        // At most one waiting per agent: a flood of copies between two steps is one event.
+        const bool waiting = std::any_of(blocked_paths_.begin(), blocked_paths_.end(),
+                                         [&](const PathBlocked& b) { return b.agent == id.src; });
+        if (!waiting) blocked_paths_.push_back({id.src, ev.session, ev.sequence, ev.reasons, ev.backoffs, now_s});
       }
       break;
     }

@@ -53,6 +53,18 @@ struct LinkCounters {
   uint64_t command_acks = 0;        // acks of control commands (any verdict)
   uint64_t acks_sent = 0;           // one per heartbeat: feeds the agent's watchdog
   uint64_t keyframe_acks_sent = 0;  // KeyframeAck frames, one per keyframe chunk received
+  uint64_t paths_blocked = 0;       // PathEvent kBlocked: an agent's safety layer gave a path up
+};
+
+// An agent gave up a path it had accepted (PathEvent kBlocked): its safety layer could not get along it
+// after its back-offs and it now stands still, waiting for a new path.
+struct PathBlocked {
+  AgentId agent = 0;
+  uint16_t session = 0;
+  uint32_t sequence = 0;  // the path's sequence number (which copy the agent had)
+  uint8_t reasons = 0;    // protocol::PathEventReason bits
+  uint8_t backoffs = 0;
+  double time_s = 0;
 };
 
 class ServerLink {
@@ -69,6 +81,7 @@ class ServerLink {
 
   std::vector<Keyframe> take_keyframes() { return std::exchange(keyframes_, {}); }
   std::vector<AgentEvent> take_agent_events() { return registry_.take_events(); }
+  std::vector<PathBlocked> take_blocked_paths() { return std::exchange(blocked_paths_, {}); }
   const AgentRegistry& registry() const { return registry_; }
   const LinkCounters& counters() const { return counters_; }
   const AssemblerCounters& assembler_counters() const { return assembler_.counters(); }
@@ -88,6 +101,7 @@ class ServerLink {
   AgentRegistry registry_;
   KeyframeAssembler assembler_;
   std::vector<Keyframe> keyframes_;
+  std::vector<PathBlocked> blocked_paths_;  // bounded by the caller taking them every step
   void send_due_paths(TimeUs now);
 
   std::map<AgentId, protocol::Path> current_paths_;  // the newest path per agent, until superseded

@@ -462,6 +462,7 @@ struct SimRun::Impl {
             {"firmware_paths_duplicate", paths_duplicate},
             {"starts_resent", server->stats().starts_resent},
             {"starts_unheard", server->stats().starts_unheard},
+            {"paths_blocked", server->stats().paths_blocked},
             {"firmware_starts_while_exploring", starts_while_exploring},
             {"isotp_duplicate_frames", server->link().isotp_counters().duplicate_frames},
             {"keyframes_without_motion", without_motion},

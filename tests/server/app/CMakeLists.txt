@@ -1,1 +1,1 @@
-muitare_test(test_server_app SOURCES start_retry_test.cpp server_restart_test.cpp LIBS muitare_server muitare_firmware muitare_bus)
+muitare_test(test_server_app SOURCES start_retry_test.cpp server_restart_test.cpp path_blocked_test.cpp LIBS muitare_server muitare_firmware muitare_bus)
