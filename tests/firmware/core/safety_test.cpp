@@ -593,11 +593,6 @@ TEST(SafetyScene, TwoRobotsHeadOnPassEachOtherOrReportBlockedInsteadOfPressing) 
   s->send_path(1, {{0, 0}, {12, 0}});
   for (int k = 0; k < 400; ++k) {
     s->run(s->now + 100'000);
-    if (getenv("TRACE") && k % 2 == 0)
-      std::printf("t=%.1f x1=%.2f x2=%.2f v1=%.2f v2=%.2f %s %s c1=%.2f c2=%.2f n1=%zu n2=%zu contacts=%d\n", s->now * 1e-6, s->world.robots[0].x, s->world.robots[1].x,
-                  s->units[0]->drive.last_v, s->units[1]->drive.last_v, to_string(s->units[0]->agent.recovery_phase()),
-                  to_string(s->units[1]->agent.recovery_phase()), s->units[0]->agent.clearance().ahead_m, s->units[1]->agent.clearance().ahead_m,
-                  s->units[0]->agent.obstacles().size(), s->units[1]->agent.obstacles().size(), s->world.contacts);
   }
   const SafetyCounters& a = s->units[0]->agent.counters().safety;
   const SafetyCounters& b = s->units[1]->agent.counters().safety;
