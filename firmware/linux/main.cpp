@@ -3,7 +3,7 @@
 //   muitare-agent --bus socketcan:vcan0|bus:NAME --node N [--session S] [--drive can|none]
 //                 [--auto-start] [--watchdog-ms MS] [--bandwidth BYTES_PER_S] [--duration-s S]
 //                 [--stats-s S] [--lidar vlp16:[ADDR:]PORT|none] [--lidar-mount inverted|upright]
-//                 [--lidar-xyz X,Y,Z] [--keyframe-cm CM]
+//                 [--lidar-xyz X,Y,Z] [--keyframe-cm CM] [--safety on|off]
 //
 // The server link and (with --drive can) the drive controller node share the bus: velocity commands
 // go to node 0x40+N, its WheelOdometry and Attitude (the drive board's IMU) are fused into the 3D
@@ -11,6 +11,8 @@
 // VLP-16 sending data packets over UDP (firmware/linux/vlp16_udp_source.hpp): its chunks and scan ends
 // go into the core as the simulator's in-process run feeds them (sim/runner/sim_run.cpp). The default
 // mount is the simulator's: upside down (its lidar turns counter-clockwise), 0.45 m above the base.
+// --safety on turns on the core's safety layer (firmware/core/safety: obstacle stop, stall back-off, detour,
+// blocked-path report; off by default as in the simulation runs, docs/firmware.md).
 // Runs until SIGINT/SIGTERM or --duration-s; prints a counter line to stderr every --stats-s.
 #include <csignal>
 #include <cstdio>
@@ -62,7 +64,8 @@ int usage(const char* why) {
                "usage: muitare-agent --bus socketcan:IF|bus:NAME --node N [--session S] [--drive can|none]\n"
                "                     [--auto-start] [--watchdog-ms MS] [--bandwidth B_PER_S] [--duration-s S]\n"
                "                     [--stats-s S] [--lidar vlp16:[ADDR:]PORT|none]\n"
-               "                     [--lidar-mount inverted|upright] [--lidar-xyz X,Y,Z] [--keyframe-cm CM]\n",
+               "                     [--lidar-mount inverted|upright] [--lidar-xyz X,Y,Z] [--keyframe-cm CM]\n"
+               "                     [--safety on|off]\n",
                why);
   return 2;
 }
@@ -97,7 +100,7 @@ int main(int argc, char** argv) {
   std::string bus;
   unsigned long node = 0, session = 0, watchdog_ms = 1000, bandwidth = 20000, duration_s = 0, stats_s = 5;
   unsigned long keyframe_cm = 0;  // 0: the firmware's default keyframe spacing
-  bool auto_start = false, can_drive = true;
+  bool auto_start = false, can_drive = true, safety = false;
   std::string lidar_endpoint;  // empty: no lidar
   sensor::Vlp16ScanAssembler::Config lidar_cfg;
   lidar_cfg.mount = sensor::vlp16::Mount::kInverted;
@@ -153,6 +156,10 @@ int main(int argc, char** argv) {
     } else if (a == "--lidar-xyz" && v != nullptr) {
       if (!parse_xyz(v, lidar_xyz)) return usage("--lidar-xyz takes X,Y,Z in metres (|v| < 10)");
       ++i;
+    } else if (a == "--safety" && v != nullptr) {
+      safety = std::string(v) == "on";
+      if (!safety && std::string(v) != "off") return usage("--safety takes on or off");
+      ++i;
     } else if (a == "--keyframe-cm") {
       if (!need(1000, keyframe_cm) || keyframe_cm < 10) return usage("--keyframe-cm takes 10..1000 (centimetres)");
     } else {
@@ -181,6 +188,7 @@ int main(int argc, char** argv) {
   cfg.watchdog_us = static_cast<TimeUs>(watchdog_ms) * 1000u;
   cfg.link.bandwidth_bytes_per_s = static_cast<uint32_t>(bandwidth);
   if (keyframe_cm > 0) cfg.keyframe.min_distance_m = static_cast<float>(keyframe_cm) * 0.01f;
+  cfg.safety.enabled = safety;
   cfg.T_base_sensor.t = lidar_xyz;  // the rotation of the mount is the decoder's (lidar_cfg.mount)
   const TimeUs start = bus::monotonic_now_us();
   if (agent->init(cfg, start) != Status::kOk) {
@@ -201,8 +209,8 @@ int main(int argc, char** argv) {
   }
   std::signal(SIGINT, on_signal);
   std::signal(SIGTERM, on_signal);
-  std::fprintf(stderr, "muitare-agent: node %lu session %lu on %s, drive %s, lidar %s%s%s\n", node, session,
-               bus.c_str(), can_drive ? "can" : "none", lidar != nullptr ? "vlp16:" : "none",
+  std::fprintf(stderr, "muitare-agent: node %lu session %lu on %s, drive %s, safety %s, lidar %s%s%s\n", node, session,
+               bus.c_str(), can_drive ? "can" : "none", safety ? "on" : "off", lidar != nullptr ? "vlp16:" : "none",
                lidar != nullptr ? lidar_endpoint.c_str() : "",
                lidar == nullptr ? "" : lidar_cfg.mount == sensor::vlp16::Mount::kInverted ? " (inverted)" : " (upright)");
 

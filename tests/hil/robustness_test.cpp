@@ -237,6 +237,25 @@ TEST_F(HilProcesses, ServerRefusesBadUsageAndSaysWhy) {
   EXPECT_NE(err.find("no userspace bus"), std::string::npos) << err;
 }
 
+// The agent's --safety switch: a bad value is a usage error naming the option; "on" runs, says so, and
+// the agent joins the server as without it.
+TEST_F(HilProcesses, AgentSafetySwitchIsCheckedAndTakesEffect) {
+  std::string err;
+  EXPECT_EQ(run({tool("muitare-agent"), "--bus", "bus:x", "--node", "1", "--safety", "maybe"}, "agent-usage-safety",
+                nullptr, &err), 2);
+  EXPECT_NE(err.find("--safety takes on or off"), std::string::npos) << err;
+  EXPECT_EQ(run({tool("muitare-agent"), "--bus", "bus:x", "--node", "1", "--safety"}, "agent-usage-safety2", nullptr,
+                &err), 2);
+  auto bus = start_bus("bus");
+  auto a1 = start_agent(1, "a1", {"--safety", "on"});
+  auto server = start_server("safety");
+  ASSERT_TRUE(wait_text(*server, "agent 1 joined", 5000)) << server->err() << a1->err();
+  EXPECT_NE(a1->err().find("safety on"), std::string::npos) << a1->err();
+  stop_cleanly(*a1, "agent");
+  stop_cleanly(*server, "server");
+  stop_cleanly(*bus, "bus");
+}
+
 TEST_F(HilProcesses, UnwritableReportFolderIsAnError) {
   auto bus = start_bus("bus");
   std::string err;
