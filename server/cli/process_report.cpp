@@ -20,18 +20,39 @@ std::optional<Eigen::Isometry3d> T_W_A_of(const GroundTruth& truth, const AgentW
 
 }  // namespace
 
-void MergeJudgeInputs::sample_odometry(const AgentRegistry& registry, double unix_s) {
+std::vector<std::pair<SegmentId, Eigen::Isometry3d>> changed_odometry_poses(
+    const AgentRegistry& registry, std::map<AgentId, std::array<double, 4>>& last_pose) {
+  std::vector<std::pair<SegmentId, Eigen::Isometry3d>> out;
   for (const auto& [agent, r] : registry.agents()) {
     if (!r.has_pose) continue;
     const std::array<double, 4> p{r.x, r.y, r.z, r.yaw};
-    auto [it, first] = last_pose_.try_emplace(agent, p);
+    auto [it, first] = last_pose.try_emplace(agent, p);
     if (!first && it->second == p) continue;
     it->second = p;
     Eigen::Isometry3d T_A_B = Eigen::Isometry3d::Identity();
     T_A_B.linear() = Eigen::AngleAxisd(r.yaw, Eigen::Vector3d::UnitZ()).toRotationMatrix();
     T_A_B.translation() = Eigen::Vector3d(r.x, r.y, r.z);
-    odometry_[SegmentId{agent, r.session}].add(unix_s, T_A_B);
+    out.emplace_back(SegmentId{agent, r.session}, T_A_B);
   }
+  return out;
+}
+
+std::optional<Eigen::Isometry3d> keyframe_drift_frame(const PoseTrack& odometry, const GroundTruth& truth, int agent,
+                                                      double t_s) {
+  const auto traj = truth.trajectories.find(agent);
+  if (traj == truth.trajectories.end() || traj->second.empty()) return std::nullopt;
+  if (t_s < traj->second.front().t_unix_s - 1.0 || t_s > traj->second.back().t_unix_s + 1.0) return std::nullopt;
+  std::vector<Eigen::Isometry3d> W;
+  for (const auto& O : odometry.window(t_s, kDriftFrameWindowS))
+    if (const auto G = T_W_B_at(truth, agent, O.t_s)) W.push_back(drift_frame(*G, O.T));
+  if (W.empty())  // standing still for the whole window: no new pose came, the last one holds
+    if (const auto O = odometry.nearest(t_s))
+      if (const auto G = T_W_B_at(truth, agent, t_s)) W.push_back(drift_frame(*G, O->T));
+  return median_drift_frame(W);
+}
+
+void MergeJudgeInputs::sample_odometry(const AgentRegistry& registry, double unix_s) {
+  for (const auto& [segment, T_A_B] : changed_odometry_poses(registry, last_pose_)) odometry_[segment].add(unix_s, T_A_B);
 }
 
 void MergeJudgeInputs::stamp_keyframes(const KeyframeStore& store, double unix_s) {
@@ -48,22 +69,12 @@ std::vector<JudgedKeyframe> MergeJudgeInputs::keyframes(const KeyframeStore& sto
   const Segment* seg = store.segment(segment);
   const auto arrivals = arrival_unix_s_.find(segment);
   const auto odometry = odometry_.find(segment);
-  const auto traj = truth.trajectories.find(segment.agent);
-  if (seg == nullptr || arrivals == arrival_unix_s_.end() || odometry == odometry_.end() ||
-      traj == truth.trajectories.end() || traj->second.empty())
-    return out;
-  const double covered_from = traj->second.front().t_unix_s - 1.0, covered_to = traj->second.back().t_unix_s + 1.0;
+  if (seg == nullptr || arrivals == arrival_unix_s_.end() || odometry == odometry_.end()) return out;
   for (size_t i = 0; i < seg->keyframes.size() && i < arrivals->second.size(); ++i) {
     const double t = arrivals->second[i];
     if (t > until_unix_s) break;
-    if (t < covered_from || t > covered_to) continue;
-    std::vector<Eigen::Isometry3d> W;
-    for (const auto& O : odometry->second.window(t, kDriftFrameWindowS))
-      if (const auto G = T_W_B_at(truth, segment.agent, O.t_s)) W.push_back(drift_frame(*G, O.T));
-    if (W.empty())  // standing still for the whole window: no new pose came, the last one holds
-      if (const auto O = odometry->second.nearest(t))
-        if (const auto G = T_W_B_at(truth, segment.agent, t)) W.push_back(drift_frame(*G, O->T));
-    if (const auto Wm = median_drift_frame(W)) out.push_back({seg->keyframes[i].position_A(), *Wm});
+    if (const auto W = keyframe_drift_frame(odometry->second, truth, segment.agent, t))
+      out.push_back({seg->keyframes[i].position_A(), *W});
   }
   return out;
 }

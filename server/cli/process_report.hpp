@@ -52,6 +52,18 @@ class MergeJudgeInputs {
   std::map<SegmentId, std::vector<double>> arrival_unix_s_;  // by keyframe position in the segment
 };
 
+// A keyframe's drift frame W = G O^-1 at time t: the median over the odometry samples within
+// kDriftFrameWindowS of t (G the truth at each sample's time), or, when none came in the window (standing
+// still: the last pose holds), the nearest sample with G at t. nullopt when the truth does not cover t
+// (more than 1 s beyond its trajectory's ends: another clock) or nothing pairs.
+std::optional<Eigen::Isometry3d> keyframe_drift_frame(const PoseTrack& odometry, const GroundTruth& truth, int agent,
+                                                      double t_s);
+
+// The agents whose OdometryPose changed since the last call (`last_pose`: x, y, z, yaw per agent, updated
+// here), each as its session's segment and its T_A_B: what a judge samples into its PoseTracks.
+std::vector<std::pair<SegmentId, Eigen::Isometry3d>> changed_odometry_poses(
+    const AgentRegistry& registry, std::map<AgentId, std::array<double, 4>>& last_pose);
+
 struct ProcessRunInfo {
   std::string strategy;
   std::string bus;

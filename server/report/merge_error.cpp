@@ -12,7 +12,7 @@ MergeError merge_error(const Eigen::Isometry3d& T_Aa_Ab_true, const Eigen::Isome
   MergeError e;
   e.trans_err_m = E.translation().norm();
   e.rot_err_deg = Eigen::AngleAxisd(E.rotation()).angle() * 180.0 / M_PI;
-  e.wrong = e.trans_err_m > kWrongMergeTranslationM || e.rot_err_deg > kWrongMergeRotationDeg;
+  e.wrong = beyond_wrong_merge_thresholds(e.trans_err_m, e.rot_err_deg);
   return e;
 }
 
@@ -39,7 +39,7 @@ std::optional<OverlapError> merge_error_at_overlap(const Eigen::Isometry3d& T_Aa
       const Eigen::Isometry3d T_true = best->T_W_A.inverse() * kb.T_W_A;
       MergeError e = merge_error(T_true, T_Aa_Ab_estimate);
       e.trans_err_m = (T_Aa_Ab_estimate * kb.p_A - T_true * kb.p_A).norm();
-      e.wrong = e.trans_err_m > kWrongMergeTranslationM || e.rot_err_deg > kWrongMergeRotationDeg;
+      e.wrong = beyond_wrong_merge_thresholds(e.trans_err_m, e.rot_err_deg);
       errors.push_back(e);
     }
   }

@@ -27,6 +27,10 @@ namespace muitare::server {
 // Merges further off than this are counted as wrong (a different place, e.g. one floor off).
 inline constexpr double kWrongMergeTranslationM = 1.5;
 inline constexpr double kWrongMergeRotationDeg = 5.0;
+
+inline bool beyond_wrong_merge_thresholds(double trans_err_m, double rot_err_deg) {
+  return trans_err_m > kWrongMergeTranslationM || rot_err_deg > kWrongMergeRotationDeg;
+}
 // A keyframe of b that the estimate places within this of a keyframe of a (3-D, sensor origins) is
 // superimposed on it: the pair is part of the overlap as the merge sees it. Below the ~3 m between
 // floors, above the ~1 m keyframe spacing.

@@ -5,6 +5,7 @@
 #include <map>
 #include <string>
 
+#include "server/cli/process_report.hpp"
 #include "server/link/server_link.hpp"
 #include "shared/bus/text/frame_text.hpp"
 
@@ -73,19 +74,10 @@ ReplayResult replay_log(std::istream& log, const server::merge::MergeConfig& con
     }
   };
   std::map<server::AgentId, std::array<double, 4>> last_pose;
+  // Only a new OdometryPose: the log time of the frame that brought it is its time.
   auto sample_odometry = [&]() {
-    for (const auto& [agent, rec] : link.registry().agents()) {
-      if (!rec.has_pose) continue;
-      // Only a new OdometryPose: the log time of the frame that brought it is its time.
-      const std::array<double, 4> p{rec.x, rec.y, rec.z, rec.yaw};
-      auto [it, first] = last_pose.try_emplace(agent, p);
-      if (!first && it->second == p) continue;
-      it->second = p;
-      Eigen::Isometry3d T_A_B = Eigen::Isometry3d::Identity();
-      T_A_B.linear() = Eigen::AngleAxisd(rec.yaw, Eigen::Vector3d::UnitZ()).toRotationMatrix();
-      T_A_B.translation() = Eigen::Vector3d(rec.x, rec.y, rec.z);
-      out.segment_times[server::SegmentId{agent, rec.session}].odometry.add(log_time_s, T_A_B);
-    }
+    for (const auto& [segment, T_A_B] : server::cli::changed_odometry_poses(link.registry(), last_pose))
+      out.segment_times[segment].odometry.add(log_time_s, T_A_B);
   };
 
   std::string line;

@@ -2,6 +2,8 @@
 
 #include <nlohmann/json.hpp>
 
+#include "server/cli/process_report.hpp"
+
 namespace muitare::tools {
 
 std::optional<ReplayTruth> parse_replay_truth(const std::string& text, std::string* error) {
@@ -41,25 +43,16 @@ std::optional<ReplayTruth> parse_replay_truth(const std::string& text, std::stri
 
 namespace {
 
-// The segment's keyframes, each with W = G(t) O(t)^-1: the median over the odometry samples within
-// kDriftFrameWindowS of its arrival.
+// The segment's keyframes, each with its drift frame W (server::cli::keyframe_drift_frame).
 std::vector<server::JudgedKeyframe> judged_keyframes(const ReplayResult& replay, const server::cli::GroundTruth& truth,
                                                      const server::SegmentId& s, double until_log_s) {
   std::vector<server::JudgedKeyframe> out;
   const auto times = replay.segment_times.find(s);
-  const auto traj = truth.trajectories.find(s.agent);
-  if (times == replay.segment_times.end() || traj == truth.trajectories.end() || traj->second.empty()) return out;
-  const double from = traj->second.front().t_unix_s - 1.0, to = traj->second.back().t_unix_s + 1.0;
+  if (times == replay.segment_times.end()) return out;
   for (const auto& [t, p_A] : times->second.keyframes) {
     if (t > until_log_s) break;
-    if (t < from || t > to) continue;  // the truth does not cover it (another clock)
-    std::vector<Eigen::Isometry3d> W;
-    for (const auto& O : times->second.odometry.window(t, server::kDriftFrameWindowS))
-      if (const auto G = server::cli::T_W_B_at(truth, s.agent, O.t_s)) W.push_back(server::drift_frame(*G, O.T));
-    if (W.empty())  // standing still for the whole window: no new pose came, the last one holds
-      if (const auto O = times->second.odometry.nearest(t))
-        if (const auto G = server::cli::T_W_B_at(truth, s.agent, t)) W.push_back(server::drift_frame(*G, O->T));
-    if (const auto Wm = server::median_drift_frame(W)) out.push_back({p_A, *Wm});
+    if (const auto W = server::cli::keyframe_drift_frame(times->second.odometry, truth, s.agent, t))
+      out.push_back({p_A, *W});
   }
   return out;
 }
