@@ -273,14 +273,36 @@ LocalPlan LocalPlanner::plan(const WorldModel& world, const NavGraph& nav, const
   if (n <= 1) return out;
   std::vector<double> d(n * n, 0);
   std::vector<std::vector<std::vector<int>>> legs(n, std::vector<std::vector<int>>(n));
-  for (int i = 0; i < n; ++i) {
-    leg_search_.run(g, nodes[i], in_path_region, kInfCost, nodes);
+  // Row 0 is the reachability search from the agent (the same search run to the end: what it settled
+  // before all of nodes were settled is what an early exit would give). A fixed end's row is never read
+  // (the path ends there). The other rows search the region's compact copy (the same searches, faster).
+  for (int j = 0; j < n; ++j) {
+    const float dist = search_.dist(nodes[j]);
+    d[j] = dist < kInfCost ? dist : 1e6;
+    if (j != 0) legs[0][j] = search_.path_to(nodes[j]);
+  }
+  const int rows = fixed_end ? n - 1 : n;
+  if (rows > 1) region_.build(g, search_.reached(), in_path_region);
+  std::vector<int> local_nodes(n);
+  for (int j = 0; j < n; ++j) local_nodes[j] = region_.local(nodes[j]);
+  const bool compact = region_.exact() &&
+                       std::find(local_nodes.begin(), local_nodes.end(), -1) == local_nodes.end();
+  for (int i = 1; i < rows; ++i) {
+    if (compact) {
+      leg_search_.run(region_.graph(), local_nodes[i], [](int) { return true; }, kInfCost, local_nodes);
+    } else {
+      leg_search_.run(g, nodes[i], in_path_region, kInfCost, nodes);
+    }
     for (int j = 0; j < n; ++j) {
-      const float dist = leg_search_.dist(nodes[j]);
+      const float dist = leg_search_.dist(compact ? local_nodes[j] : nodes[j]);
       d[i * n + j] = dist < kInfCost ? dist : 1e6;
-      if (i != j) legs[i][j] = leg_search_.path_to(nodes[j]);
+      if (i == j) continue;
+      legs[i][j] = leg_search_.path_to(compact ? local_nodes[j] : nodes[j]);
+      if (compact)
+        for (int& v : legs[i][j]) v = region_.global(v);
     }
   }
+  if (rows > 1) region_.clear();
   if (!forced.empty() && out.viewpoints > 0 && cand[forced[0]] != req.agent_node)
     for (int j = 2; j < n; ++j) d[j] += 1e6;  // nodes[1] is the committed viewpoint: first
   const std::vector<int> order = solve_open_path(d, n, fixed_end);

@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "server/explore/graph/nav_graph.hpp"
+#include "server/explore/local/region_graph.hpp"
 #include "server/explore/progress/visit_ledger.hpp"
 #include "server/explore/world/world_model.hpp"
 
@@ -80,6 +81,7 @@ class LocalPlanner {
   ExploreConfig config_;
   DijkstraSearch search_;
   DijkstraSearch leg_search_;
+  RegionGraph region_;  // the path region's compact graph for the searches between viewpoints
 };
 
 }  // namespace muitare::explore

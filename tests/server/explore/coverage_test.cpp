@@ -2,11 +2,13 @@
 // wall, and the local planner covering a constructed room.
 #include <gtest/gtest.h>
 
+#include <random>
 #include <unordered_set>
 
 #include "server/explore/graph/nav_graph.hpp"
 #include "server/explore/local/local_planner.hpp"
 #include "server/explore/local/occlusion_grid.hpp"
+#include "server/explore/local/region_graph.hpp"
 #include "synthetic_world.hpp"
 
 namespace muitare::explore {
@@ -132,6 +134,74 @@ TEST(LocalPlanner, CoversAConstructedRoom) {
   // its points was seen from within range, so a few samples of covered voxels stay unseen.
   EXPECT_GE(coverage(), 0.90);
   EXPECT_LT(rounds, 8);
+}
+
+// The local planner searches between its viewpoints on a compact copy of the region its first search
+// reached; that must give exactly the searches on the full graph with the region filter (distances, paths,
+// ties broken alike), and say when it cannot (a one-way edge out of the reached set into the region).
+TEST(RegionGraph, SearchesEqualTheFullGraphWithTheFilter) {
+  std::mt19937 rng(7);
+  for (int trial = 0; trial < 20; ++trial) {
+    // A 30 x 30 grid with 8 neighbours, equal costs (many ties), some edges removed, some one way.
+    const int W = 30;
+    Graph g;
+    for (int y = 0; y < W; ++y)
+      for (int x = 0; x < W; ++x) g.pos.push_back(Eigen::Vector3f(x, y, 0));
+    std::uniform_real_distribution<float> u(0, 1);
+    for (int y = 0; y < W; ++y)
+      for (int x = 0; x < W; ++x) {
+        for (int dy = -1; dy <= 1; ++dy)
+          for (int dx = -1; dx <= 1; ++dx) {
+            const int nx = x + dx, ny = y + dy;
+            if ((dx == 0 && dy == 0) || nx < 0 || ny < 0 || nx >= W || ny >= W) continue;
+            const float r = u(rng);
+            g.targets.push_back(r < 0.1f ? -1 : ny * W + nx);  // -1: an unused slot
+            g.costs.push_back(dx != 0 && dy != 0 ? 1.5f : (r < 0.5f ? 1.0f : 1.25f));
+          }
+        g.offsets.push_back(static_cast<int>(g.targets.size()));
+      }
+    auto in_region = [&](int v) { return g.pos[v].x() >= 3 && g.pos[v].x() <= 25 && g.pos[v].y() <= 22; };
+    const int source = 10 * W + 10;
+    DijkstraSearch first;
+    first.run(g, source, in_region);
+    RegionGraph region;
+    region.build(g, first.reached(), in_region);
+    std::vector<int> nodes;
+    for (int k = 0; k < 8; ++k) nodes.push_back(first.reached()[(k * 97) % first.reached().size()]);
+    std::vector<int> local;
+    for (int v : nodes) local.push_back(region.local(v));
+    ASSERT_EQ(std::count(local.begin(), local.end(), -1), 0);
+    // Whatever a node of the reached set leads to within the region was reached too.
+    ASSERT_TRUE(region.exact());
+    for (size_t i = 0; i < nodes.size(); ++i) {
+      DijkstraSearch full, small;
+      full.run(g, nodes[i], in_region, kInfCost, nodes);
+      small.run(region.graph(), local[i], [](int) { return true; }, kInfCost, local);
+      for (size_t j = 0; j < nodes.size(); ++j) {
+        EXPECT_EQ(full.dist(nodes[j]), small.dist(local[j]));
+        std::vector<int> p = small.path_to(local[j]);
+        for (int& v : p) v = region.global(v);
+        EXPECT_EQ(full.path_to(nodes[j]), p);
+      }
+    }
+  }
+  // A set that is not closed under the region's edges (0 -> 1 -> 2, node 2 allowed but left out) is inexact.
+  Graph g;
+  for (int i = 0; i < 3; ++i) g.pos.push_back(Eigen::Vector3f(i, 0, 0));
+  g.offsets = {0, 1, 2, 2};  // 0 -> 1 -> 2
+  g.targets = {1, 2};
+  g.costs = {1, 1};
+  RegionGraph region;
+  region.build(g, {0, 1}, [](int) { return true; });
+  EXPECT_FALSE(region.exact());
+  region.build(g, {0, 1, 2}, [](int) { return true; });
+  EXPECT_TRUE(region.exact());
+  EXPECT_EQ(region.local(2), 2);
+  region.build(g, {1}, [](int v) { return v == 1; });
+  EXPECT_TRUE(region.exact());
+  EXPECT_EQ(region.local(0), -1);
+  EXPECT_EQ(region.local(-5), -1);
+  EXPECT_EQ(region.local(99), -1);
 }
 
 }  // namespace

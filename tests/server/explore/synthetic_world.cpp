@@ -1,9 +1,11 @@
 #include "synthetic_world.hpp"
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <ctime>
 #include <limits>
 
 #include "server/explore/world/voxel_key.hpp"
@@ -187,6 +189,14 @@ SyntheticWorld SyntheticWorld::two_floors() {
   return w;
 }
 
+namespace {
+double thread_cpu_ms() {
+  timespec ts{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return ts.tv_sec * 1e3 + ts.tv_nsec * 1e-6;
+}
+}  // namespace
+
 RunResult run_exploration(const SyntheticWorld& world, const RunOptions& opt) {
   RunResult rr;
   SubmapPlanner planner(opt.config);
@@ -220,7 +230,11 @@ RunResult run_exploration(const SyntheticWorld& world, const RunOptions& opt) {
     if (t + 1e-9 >= next_plan) {
       next_plan += opt.plan_period_s;
       for (int k = 0; k < K; ++k) planner.set_agent_position(ids[k], pos[k] + Eigen::Vector3d(0, 0, h));
+      const auto wall0 = std::chrono::steady_clock::now();
+      const double cpu0 = thread_cpu_ms();
       const PlanResult r = planner.plan(t, ids, opt.mode);
+      rr.plan_cpu_ms.push_back(thread_cpu_ms() - cpu0);
+      rr.plan_wall_ms.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - wall0).count());
       ++rr.plans;
       if (std::getenv("EXPLORE_VERBOSE")) {
         std::printf("t %.1f cells u/e/x/unr %d/%d/%d/%d complete %d world %.1f global %.1f local %.1f ms %s\n", t,

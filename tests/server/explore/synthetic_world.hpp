@@ -55,6 +55,9 @@ struct RunResult {
   int plans = 0;
   int wall_crossings = 0;        // path segments the agent drove through a box
   std::vector<double> local_ms, global_ms, world_ms;
+  // Per plan() call: wall time, and the calling thread's CPU time (what the call computed, without the time
+  // it waited for a core: the bench machine is shared, and its load made the wall-time tails).
+  std::vector<double> plan_wall_ms, plan_cpu_ms;
   std::vector<double> distance_m;
   double max_z = 0;              // highest ground an agent reached
   std::vector<Eigen::Vector3d> final_positions;

@@ -38,8 +38,8 @@ int main(int argc, char** argv) {
   double sim_time = 200;
   for (int i = 1; i + 1 < argc; ++i)
     if (std::strcmp(argv[i], "--time") == 0) sim_time = std::atof(argv[i + 1]);
-  if (!wanted("local") && !wanted("global") && !wanted("world") && !wanted("replay") && !wanted("coverage") &&
-      !wanted("sim_time"))
+  if (!wanted("local") && !wanted("global") && !wanted("world") && !wanted("plan_") && !wanted("replay") &&
+      !wanted("coverage") && !wanted("sim_time"))
     return 0;
   // 140 m x 130 m (the garage's footprint), 7 x 6 rooms with doors, a pillar grid every 8 m.
   const test::SyntheticWorld world = test::SyntheticWorld::deck(140, 130, 7, 6, 8);
@@ -56,6 +56,12 @@ int main(int argc, char** argv) {
   print("global_p99_ms", quantile(r.global_ms, 0.99), "ms");
   print("world_median_ms", quantile(r.world_ms, 0.5), "ms");
   print("world_p99_ms", quantile(r.world_ms, 0.99), "ms");
+  // The whole plan() call (world + global + local of all agents), wall and thread CPU time: the CPU figures
+  // do not hold the time the call waited for a core on this shared machine.
+  print("plan_wall_median_ms", quantile(r.plan_wall_ms, 0.5), "ms");
+  print("plan_wall_p99_ms", quantile(r.plan_wall_ms, 0.99), "ms");
+  print("plan_cpu_median_ms", quantile(r.plan_cpu_ms, 0.5), "ms");
+  print("plan_cpu_p99_ms", quantile(r.plan_cpu_ms, 0.99), "ms");
   print("coverage_3agents", r.coverage, "fraction");
   print("sim_time_3agents", r.time_s, "s");
   if (wanted("replay")) {
