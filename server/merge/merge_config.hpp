@@ -145,6 +145,12 @@ struct MergeConfig {
   double trajectory_link_radius_m = 1.5;   // own-trajectory graph: keyframes this close are linked (A*)
   double back_to_overlap_timeout_s = 600;  // an agent that cannot get back is released, candidate rejected
   double active_merge_timeout_s = 600;     // hard bound on one active merge
+  // A look-ahead waypoint the verifier has not reached after this long is given up (marked passed): the
+  // agent's follower drives straight at it and may never get there (a wall between, a slope).
+  double verify_waypoint_timeout_s = 30;
+  // An active merge with nothing left to repeat of the other agent's key poses for this long hands the
+  // verification to the other agent (when it is free), once per candidate (merge_engine.cpp, hand_over).
+  double verification_handover_after_s = 5;
 
   // --- Baseline trust: length of the other agent's trajectory always repeated before merging.
   double trust_repeat_distance_m = 30.0;

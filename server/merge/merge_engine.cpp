@@ -108,6 +108,9 @@ struct Candidate {
   std::vector<Eigen::Vector3d> path;
   double planned_distance_m = 0;
   std::set<size_t> visited_other;  // keyframes of the other side passed during active merge
+  double front_since_s = 0;        // when the look-ahead path's current first waypoint became first
+  double idle_since_s = -1;        // since when the active merge has had nothing to repeat (-1: it has)
+  bool handed_over = false;        // the verification already went to the other agent once
   registration::IcpResult icp;     // the latest ICP of this connection
   FreeSpaceResult free_space;      // the latest free-space check of T (mui-tare)
   bool absorbed = false;           // rejected for lack of evidence, its pairs taken over by a later candidate
@@ -736,15 +739,28 @@ struct MergeEngine::Impl {
         const auto pos = position_of(c.verifier);
         const auto cur = store.current_segment(c.verifier);
         if (!pos || !cur || !(*cur == c.verifier_segment)) return;
+        if (c.handed_over) {
+          // A handed-over verification continues the first one's eq. 3 (t0, w0 kept): the other agent gets
+          // the time the evidence so far has bought, not a fresh budget, so an alias is not held longer.
+          c.gain = verification_gain(w, c.w0, now_s, c.t0, cfg.C_eps, cfg.gain_eps);
+          if (c.gain < cfg.gain_threshold) {
+            reject(c, RejectReason::kLowGain);
+            return;
+          }
+        }
         if (distance_to_overlap(c, c.verifier_segment, *pos) <= cfg.overlap_reached_radius_m) {
           c.state = CandidateState::kActiveMerge;
-          c.t0 = now_s;
-          c.w0 = w;
-          c.L0 = c.L();
+          if (!c.handed_over) {
+            c.t0 = now_s;
+            c.w0 = w;
+            c.L0 = c.L();
+          }
           c.phase_start_s = now_s;
           c.planned_distance_m = cfg.strategy == MergeStrategy::kTrust ? cfg.trust_repeat_distance_m : eq2_distance(w);
           mark_visited(c, *pos);
           c.path = lookahead_path(c, *pos, c.planned_distance_m);
+          c.front_since_s = now_s;
+          c.idle_since_s = -1;
           c.gain = verification_gain(w, c.w0, now_s, c.t0, cfg.C_eps, cfg.gain_eps);
           emit(MergeEvent::Kind::kActiveMergeStarted, c, c.verifier);
           return;
@@ -794,19 +810,80 @@ struct MergeEngine::Impl {
           return;
         }
         // Keep the look-ahead path fresh: drop passed waypoints, re-plan from here when it runs out.
-        while (!c.path.empty() && (c.path.front() - *pos).norm() <= cfg.overlap_reached_radius_m) c.path.erase(c.path.begin());
+        advance_path(c, *pos);
         if (c.path.empty()) {
           const double remaining = cfg.strategy == MergeStrategy::kTrust
                                        ? std::max(0.0, cfg.trust_repeat_distance_m - c.active_travelled_m)
                                        : eq2_distance(w);
           c.planned_distance_m = remaining;
           c.path = lookahead_path(c, *pos, remaining);
+          c.front_since_s = now_s;
+        }
+        if (!c.path.empty()) {
+          c.idle_since_s = -1;
+        } else if (c.idle_since_s < 0) {
+          c.idle_since_s = now_s;
+        } else if (cfg.strategy == MergeStrategy::kMuiTare && now_s - c.idle_since_s >= cfg.verification_handover_after_s) {
+          hand_over(c);
         }
         return;
       }
       case CandidateState::kMerged:
       case CandidateState::kRejected: return;
     }
+  }
+
+  // The look-ahead path as the agent follows it. The server sends the path from the waypoint nearest to
+  // the agent onward (server/app), and the greedy tour can pass near the agent again later: waypoints
+  // before the nearest one are dropped here too, so the engine waits for the waypoint the agent is
+  // actually driving to (a HIL verifier circled for 50 s between a later waypoint and the one the engine
+  // waited for). Those skipped key poses stay unvisited and come back when the path is re-planned. A first
+  // waypoint not reached within verify_waypoint_timeout_s (behind a wall for the straight-line follower,
+  // or a place the agent cannot get to) is given up: marked visited, not waited for.
+  void advance_path(Candidate& c, const Eigen::Vector3d& pos) {
+    const size_t before = c.path.size();
+    size_t nearest = 0;
+    double best = std::numeric_limits<double>::infinity();
+    for (size_t i = 0; i < c.path.size(); ++i) {
+      const double d = (c.path[i] - pos).norm();
+      if (d < best) {
+        best = d;
+        nearest = i;
+      }
+    }
+    c.path.erase(c.path.begin(), c.path.begin() + static_cast<long>(nearest));
+    while (!c.path.empty() && (c.path.front() - pos).norm() <= cfg.overlap_reached_radius_m) c.path.erase(c.path.begin());
+    if (c.path.size() != before) {
+      c.front_since_s = now_s;
+    } else if (!c.path.empty() && now_s - c.front_since_s > cfg.verify_waypoint_timeout_s) {
+      mark_visited(c, c.path.front());
+      c.path.erase(c.path.begin());
+      c.front_since_s = now_s;
+    }
+  }
+
+  // Alg. 2 sends the agent nearer the overlap; when the other agent has no key poses left for it to
+  // repeat (all passed, the other standing still), holding position cannot add evidence and eq. 3 only
+  // decays (a true HIL candidate held 52 s at w 0.75 and was rejected on low gain). The other agent, when
+  // free, verifies instead: back to the overlap along its own trajectory, then along this agent's key
+  // poses, eq. 3 still measured from the first active merge's start (t0, w0). Once per candidate.
+  void hand_over(Candidate& c) {
+    if (c.handed_over) return;
+    const SegmentId other = c.verifier_segment == c.a ? c.b : c.a;
+    const auto cur = store.current_segment(other.agent);
+    const auto pos = position_of(other.agent);
+    if (!cur || !(*cur == other) || !pos || busy(other.agent)) return;
+    release(c);
+    c.handed_over = true;
+    c.verifier = other.agent;
+    c.verifier_segment = other;
+    c.visited_other.clear();  // indices of the new other side (the previous verifier's keyframes)
+    c.idle_since_s = -1;
+    c.state = CandidateState::kBackToOverlap;
+    c.phase_start_s = now_s;
+    c.path = back_path(c, other, *pos);
+    c.planned_distance_m = path_length(*pos, c.path);
+    emit(MergeEvent::Kind::kVerificationStarted, c, other.agent);
   }
 
   void start_verification(Candidate& c) {

@@ -78,6 +78,8 @@ int main(int argc, char** argv) {
       if (name == "max_free_space_violation_share") field = &cfg.max_free_space_violation_share;
       if (name == "min_horizontal_observability") field = &cfg.min_horizontal_observability;
       if (name == "sequence_height_tolerance_m") field = &cfg.sequence_height_tolerance_m;
+      if (name == "verify_waypoint_timeout_s") field = &cfg.verify_waypoint_timeout_s;
+      if (name == "verification_handover_after_s") field = &cfg.verification_handover_after_s;
       if (name == "merge_icp_max_keyframes") ifield = &cfg.merge_icp_max_keyframes;
       if (name == "icp_max_keyframes") ifield = &cfg.icp_max_keyframes;
       if (name == "min_contradictions") ifield = &cfg.min_contradictions;
