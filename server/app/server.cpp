@@ -51,12 +51,12 @@ void Server::step(TimeUs now) {
     start_unheard_agents(now);
   }
   for (const auto& kf : link_->take_keyframes()) ingest(kf);
-  // A blocked agent stands still without a path: plan now rather than at the next period. (The planner
-  // does not yet know what blocked it; the agent's own detour handles a teammate in the way.)
+  // A blocked agent stands still without a path: plan now rather than at the next period, with the stretch
+  // ahead of where it gave up as a temporary cost in its own plans (SubmapPlanner::report_blocked).
   for (const auto& blocked : link_->take_blocked_paths()) {
-    (void)blocked;
     ++stats_.paths_blocked;
     replan_now_ = true;
+    if (note_blocked_stretch(blocked.agent, now_s)) ++stats_.blocked_stretches;
   }
 
   if (replan_now_ || now_s - last_plan_s_ >= config_.replan_period_s) {
@@ -210,6 +210,17 @@ void Server::sync_planners(const std::vector<SubmapView>& submaps) {
     next[sm.id] = std::move(slot);
   }
   planners_ = std::move(next);
+}
+
+bool Server::note_blocked_stretch(AgentId agent, double now_s) {
+  auto session = session_of_.find(agent);
+  auto pose = agent_pose_A(agent);
+  if (session == session_of_.end() || !pose) return false;
+  for (auto& [id, slot] : planners_) {
+    auto T = slot.T_M_A.find(SegmentId{agent, session->second});
+    if (T != slot.T_M_A.end()) return slot.planner->report_blocked(agent, (T->second * *pose).translation(), now_s);
+  }
+  return false;
 }
 
 std::optional<Eigen::Isometry3d> Server::agent_pose_A(AgentId agent) const {

@@ -65,6 +65,7 @@ struct ServerStats {
   uint64_t starts_resent = 0;   // of those, repeats for an agent still idle (its kStart was lost)
   uint64_t starts_unheard = 0;  // of those, to an exploring agent of which no keyframe came (restarted server)
   uint64_t paths_blocked = 0;   // agents that gave a path up (PathEvent kBlocked): each replans at once
+  uint64_t blocked_stretches = 0;  // of those, the stretch ahead was kept as a temporary cost in its plans
 };
 
 class Server {
@@ -111,6 +112,8 @@ class Server {
   void sync_planners(const std::vector<SubmapView>& submaps);
   void plan_and_send(double now_s, const std::vector<SubmapView>& submaps);
   std::optional<Eigen::Isometry3d> agent_pose_A(AgentId agent) const;
+  // PathEvent kBlocked of agent: its planner keeps the stretch ahead of its pose as a temporary cost.
+  bool note_blocked_stretch(AgentId agent, double now_s);
   void start_idle_agents(TimeUs now);
   void start_unheard_agents(TimeUs now);
   void send_waypoints_A(AgentId agent, const std::vector<Eigen::Vector3d>& waypoints_A, uint8_t flags);

@@ -8,6 +8,7 @@ add_library(muitare_explore
   graph/graph.cpp
   graph/nav_graph.cpp
   graph/incremental_nav_graph.cpp
+  graph/keep_out.cpp
   local/occlusion_grid.cpp
   local/set_cover.cpp
   local/open_path_tsp.cpp

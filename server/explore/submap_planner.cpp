@@ -7,6 +7,7 @@
 
 #include "server/explore/global/global_planner.hpp"
 #include "server/explore/graph/incremental_nav_graph.hpp"
+#include "server/explore/graph/keep_out.hpp"
 #include "server/explore/graph/nav_graph.hpp"
 #include "server/explore/local/local_planner.hpp"
 #include "server/explore/world/grid_alignment.hpp"
@@ -26,6 +27,21 @@ constexpr int kGroundSearchCells = 2;
 constexpr float kFarAnchorArrivalM = 3.0f;
 // A teammate's body reaches this far below its pose (the pose may be its base or its sensor).
 constexpr float kTeammateBelowPoseM = 0.6f;
+// A keep-out disc holds the ground nodes this far below / above its centre (one floor, not the next).
+constexpr float kKeepOutBandM = 1.0f;
+// A blocked stretch is taken from the agent's last path only if the agent is this close to that path.
+constexpr float kBlockedNearPathM = 3.0f;
+// At most this many blocked stretches are kept per agent (the oldest go first).
+constexpr size_t kMaxBlockedPerAgent = 8;
+
+// The point of segment a-b nearest to c (horizontally).
+Eigen::Vector3f nearest_on_segment(const Eigen::Vector3f& a, const Eigen::Vector3f& b, const Eigen::Vector3f& c) {
+  const Eigen::Vector2f d = (b - a).head<2>();
+  const float len2 = d.squaredNorm();
+  const float t = len2 > 0 ? std::clamp((c - a).head<2>().dot(d) / len2, 0.0f, 1.0f) : 0.0f;
+  return a + t * (b - a);
+}
+float horizontal_d2(const Eigen::Vector3f& a, const Eigen::Vector3f& b) { return (a - b).head<2>().squaredNorm(); }
 }  // namespace
 
 const char* to_string(AgentStatus s) {
@@ -99,6 +115,60 @@ void SubmapPlanner::set_agent_position(AgentId agent, const Eigen::Vector3d& pos
 void SubmapPlanner::forget_agent(AgentId agent) {
   agents_.erase(agent);
   last_routes_.erase(agent);
+}
+
+bool SubmapPlanner::report_blocked(AgentId agent, const Eigen::Vector3d& position_M, double now_s) {
+  auto it = agents_.find(agent);
+  const Eigen::Vector3f p = to_G(position_M).cast<float>();
+  if (it == agents_.end() || it->second.last_path.empty() || !p.allFinite() || !std::isfinite(now_s)) {
+    ++keep_out_.blocked_without_path;
+    return false;
+  }
+  AgentState& st = it->second;
+  const std::vector<Eigen::Vector3f>& path = st.last_path;
+  // Where on its last path the agent stands: the nearest point of the polyline.
+  size_t seg = 0;
+  Eigen::Vector3f foot = path[0];
+  float best = horizontal_d2(path[0], p);
+  for (size_t k = 0; k + 1 < path.size(); ++k) {
+    const Eigen::Vector3f q = nearest_on_segment(path[k], path[k + 1], p);
+    if (const float d2 = horizontal_d2(q, p); d2 < best) {
+      best = d2;
+      seg = k;
+      foot = q;
+    }
+  }
+  if (best > kBlockedNearPathM * kBlockedNearPathM) {
+    ++keep_out_.blocked_without_path;
+    return false;
+  }
+  // Disc centres every blocked_radius_m from blocked_start_m to blocked_ahead_m ahead along the path.
+  AgentState::Blocked b;
+  b.where = p;
+  b.until_s = now_s + config_.blocked_memory_s;
+  const float step = static_cast<float>(std::max(0.1, config_.blocked_radius_m));
+  float want = static_cast<float>(std::max(0.0, config_.blocked_start_m));
+  const float last = static_cast<float>(config_.blocked_ahead_m);
+  float walked = 0;
+  Eigen::Vector3f cur = foot;
+  for (size_t k = seg; k + 1 < path.size() && want <= last + 1e-4f;) {
+    const float len = (path[k + 1] - cur).norm();
+    if (len > 0 && walked + len >= want) {
+      b.centres.push_back(cur + (path[k + 1] - cur) * ((want - walked) / len));
+      want += step;
+      continue;
+    }
+    walked += len;
+    cur = path[++k];
+  }
+  if (b.centres.empty()) {  // the path ended where the agent stands
+    ++keep_out_.blocked_without_path;
+    return false;
+  }
+  if (st.blocked.size() >= kMaxBlockedPerAgent) st.blocked.erase(st.blocked.begin());
+  st.blocked.push_back(std::move(b));
+  ++keep_out_.blocked_stretches;
+  return true;
 }
 
 bool SubmapPlanner::replan_due(double now_s) const { return now_s - last_plan_s_ >= config_.replan_period_s; }
@@ -246,8 +316,9 @@ PlanResult SubmapPlanner::plan(double now_s, std::span<const AgentId> agent_ids,
   // scratch numbers them, so that plans stay what they were (the planners break ties by node id; with the
   // incremental numbering the oracle runs moved, docs/explore.md); the roadmap is rebuilt from it.
   nav_->update(*world_);
-  const NavGraph nav = canonical_nav_graph(nav_->nav());
-  const Roadmap roadmap = build_roadmap(nav, std::max(1, static_cast<int>(std::lround(config_.roadmap_block_m / config_.column_size_m))));
+  // Copies (this plan's own): the keep-out costs below change them and are undone after.
+  NavGraph nav = canonical_nav_graph(nav_->nav());
+  Roadmap roadmap = build_roadmap(nav, std::max(1, static_cast<int>(std::lround(config_.roadmap_block_m / config_.column_size_m))));
   result.world_ms = ms_since(t_world);
 
   for (const auto& [key, counts] : world_->cells()) {
@@ -290,6 +361,24 @@ PlanResult SubmapPlanner::plan(double now_s, std::span<const AgentId> agent_ids,
     for (size_t i : active) nodes.push_back(agent_node[i]);
     give_up_above_reach(nav, roadmap, nodes);
   }
+
+  // Parked teammates as obstacles in the global routes: entering the roadmap patch of a teammate whose last
+  // plan gave it nothing to do costs more (its own patch is where its search starts, so only the others'
+  // patches cost it). Not for teammates that explore: a route takes tens of seconds to get anywhere, by then
+  // they are elsewhere (with every teammate's patch costly, the synthetic 3-agent rooms run took 74 s, not 53).
+  const bool keep_out = config_.teammates_as_obstacles && active.size() > 1;
+  ScopedEdgeCosts road_costs(roadmap.graph);
+  if (keep_out) {
+    std::vector<int> patches;
+    for (size_t i : active) {
+      if (!agents_[agent_ids[i]].parked) continue;
+      const int r = roadmap.node_of_fine[agent_node[i]];
+      if (r < 0 || std::find(patches.begin(), patches.end(), r) != patches.end()) continue;
+      patches.push_back(r);
+      road_costs.penalize_node(r, static_cast<float>(config_.parked_teammate_roadmap_penalty_m));
+    }
+  }
+  keep_out_.blocked_in_force = 0;
 
   // Visits since the last plan, judged on the scans now in the map: each unresolved target a visited
   // viewpoint was chosen for has had one more try; after target_attempts it is given up.
@@ -355,6 +444,31 @@ PlanResult SubmapPlanner::plan(double now_s, std::span<const AgentId> agent_ids,
     lreq.keep_committed = by_visits && st.has_committed &&
                           ledger_.live_viewpoint(ap.agent, st.committed, [&](const TargetRef& t) { return resolved(t); });
     lreq.committed = st.committed;
+    // This agent's keep-out costs on the traversability graph: its teammates (the ground nearer to them than
+    // to it) and its blocked stretches still in force; undone at the end of this agent's turn.
+    ScopedEdgeCosts fine_costs(nav.graph);
+    const Eigen::Vector3f self = nav.graph.pos[agent_node[i]];
+    if (keep_out) {
+      for (size_t j : active) {
+        if (j == i) continue;
+        const Eigen::Vector3f mate = nav.graph.pos[agent_node[j]];
+        const KeepOutDisc disc{mate, static_cast<float>(config_.teammate_keep_out_m), kKeepOutBandM, kKeepOutBandM};
+        const double penalty =
+            agents_[agent_ids[j]].parked ? config_.parked_teammate_node_penalty_m : config_.teammate_node_penalty_m;
+        fine_costs.penalize_disc(nav, disc, static_cast<float>(penalty), [&](int v) {
+          return v != agent_node[i] && horizontal_d2(nav.graph.pos[v], mate) < horizontal_d2(nav.graph.pos[v], self);
+        });
+      }
+    }
+    std::erase_if(st.blocked, [&](const AgentState::Blocked& b) { return b.until_s <= now_s; });
+    for (const AgentState::Blocked& b : st.blocked) {
+      ++keep_out_.blocked_in_force;
+      for (const Eigen::Vector3f& c : b.centres) {
+        const KeepOutDisc disc{c, static_cast<float>(config_.blocked_radius_m), kKeepOutBandM, kKeepOutBandM};
+        fine_costs.penalize_disc(nav, disc, static_cast<float>(config_.blocked_node_penalty_m),
+                                 [&](int v) { return v != agent_node[i]; });
+      }
+    }
     lplans[a] = local.plan(*world_, nav, lreq);
     const LocalPlan& lp = lplans[a];
     if (by_visits) {
@@ -496,6 +610,17 @@ PlanResult SubmapPlanner::plan(double now_s, std::span<const AgentId> agent_ids,
         continue;
       }
       const int goal = nav.find_node(st.start_M, kGroundBelowPose, kGroundAbovePose, kGroundSearchCells);
+      // The way home keeps off parked teammates (done ones stand at their starts).
+      ScopedEdgeCosts home_costs(nav.graph);
+      const Eigen::Vector3f self = nav.graph.pos[agent_node[i]];
+      for (size_t j : active) {
+        if (!keep_out || j == i || !agents_[agent_ids[j]].parked) continue;
+        const Eigen::Vector3f mate = nav.graph.pos[agent_node[j]];
+        const KeepOutDisc disc{mate, static_cast<float>(config_.teammate_keep_out_m), kKeepOutBandM, kKeepOutBandM};
+        home_costs.penalize_disc(nav, disc, static_cast<float>(config_.parked_teammate_node_penalty_m), [&](int v) {
+          return v != agent_node[i] && horizontal_d2(nav.graph.pos[v], mate) < horizontal_d2(nav.graph.pos[v], self);
+        });
+      }
       const std::vector<int> nodes = goal >= 0 ? astar(nav.graph, agent_node[i], goal) : std::vector<int>{};
       if (nodes.empty()) {
         result.message = "no path back to the start of an agent";
@@ -505,6 +630,71 @@ PlanResult SubmapPlanner::plan(double now_s, std::span<const AgentId> agent_ids,
       ap.local_waypoints = ap.path_M.size();
       ap.status = AgentStatus::kReturning;
     }
+  }
+  // No path through a teammate: the costs above shape the local path, but the global part that follows it
+  // is straight lines between roadmap nodes. Where a path comes within teammate_keep_out_m of a teammate (at
+  // ground nearer to it than to the agent), that stretch is planned again on the traversability graph with
+  // the teammate's disc costly; if even that goes through, a path ends before a parked teammate (one whose
+  // last plan gave it nothing to do, waiting or done: it will not move out of the way; the agent waits),
+  // and is left as it is for a teammate that explores (it moves on; two agents meeting head-on would both
+  // wait for good; the firmware's safety layer handles the meeting).
+  if (keep_out) {
+    for (size_t i : active) {
+      AgentPlan& ap = result.agents[i];
+      const Eigen::Vector3f self = nav.graph.pos[agent_node[i]];
+      for (size_t j : active) {
+        if (j == i || ap.path_M.size() < 2) continue;
+        const bool parked = agents_[agent_ids[j]].parked;
+        const Eigen::Vector3f mate = nav.graph.pos[agent_node[j]];
+        const KeepOutDisc disc{mate, static_cast<float>(config_.teammate_keep_out_m), kKeepOutBandM, kKeepOutBandM};
+        auto toward_mate = [&](const Eigen::Vector3f& q) {
+          return disc.contains(q) && horizontal_d2(q, mate) < horizontal_d2(q, self);
+        };
+        size_t k = 1;
+        for (; k < ap.path_M.size(); ++k)
+          if (toward_mate(nearest_on_segment(ap.path_M[k - 1].cast<float>(), ap.path_M[k].cast<float>(), mate))) break;
+        if (k == ap.path_M.size()) continue;
+        // The first waypoint past the disc, and a way from path[k - 1] to it round the teammate.
+        size_t m = k;
+        while (m < ap.path_M.size() && disc.contains(ap.path_M[m].cast<float>())) ++m;
+        bool repaired = false;
+        if (m < ap.path_M.size()) {
+          const int s0 = nav.find_node(ap.path_M[k - 1], kGroundBelowPose, kGroundAbovePose, kGroundSearchCells);
+          const int t0 = nav.find_node(ap.path_M[m], kGroundBelowPose, kGroundAbovePose, kGroundSearchCells);
+          ScopedEdgeCosts round_mate(nav.graph);
+          round_mate.penalize_disc(nav, disc,
+                                   static_cast<float>(parked ? config_.parked_teammate_node_penalty_m
+                                                             : config_.teammate_node_penalty_m),
+                                   [&](int v) { return v != agent_node[i]; });
+          const std::vector<int> way = s0 >= 0 && t0 >= 0 ? astar(nav.graph, s0, t0) : std::vector<int>{};
+          bool clear = !way.empty();
+          for (size_t w = 1; w < way.size() && clear; ++w)
+            clear = !segment_enters(disc, nav.graph.pos[way[w - 1]], nav.graph.pos[way[w]]);
+          if (clear) {
+            std::vector<Eigen::Vector3d> spliced(ap.path_M.begin(), ap.path_M.begin() + static_cast<long>(k));
+            for (size_t w = 1; w + 1 < way.size(); ++w) spliced.push_back(nav.graph.pos[way[w]].cast<double>());
+            spliced.insert(spliced.end(), ap.path_M.begin() + static_cast<long>(m), ap.path_M.end());
+            if (ap.local_waypoints >= k)
+              ap.local_waypoints = std::min(spliced.size(), ap.local_waypoints + spliced.size() - ap.path_M.size());
+            ap.path_M = std::move(spliced);
+            ++keep_out_.paths_rerouted_round_teammate;
+            repaired = true;
+          }
+        }
+        if (!repaired && parked) {
+          ap.path_M.resize(k);
+          ap.local_waypoints = std::min(ap.local_waypoints, k);
+          ++keep_out_.paths_held_for_teammate;
+        }
+      }
+    }
+  }
+  for (size_t i : active) {
+    AgentState& st = agents_[agent_ids[i]];
+    const AgentPlan& ap = result.agents[i];
+    st.parked = ap.status == AgentStatus::kWaiting || ap.status == AgentStatus::kDone;
+    st.last_path.clear();
+    for (const Eigen::Vector3d& p : ap.path_M) st.last_path.push_back(p.cast<float>());
   }
   for (AgentPlan& ap : result.agents)
     for (Eigen::Vector3d& p : ap.path_M) p = to_M(p);  // G -> M

@@ -44,6 +44,12 @@ class SubmapPlanner {
   void set_agent_position(AgentId agent, const Eigen::Vector3d& p_M);
   void forget_agent(AgentId agent);
 
+  // The agent gave its path up at position_M (PathEvent kBlocked: its safety layer could not get along it).
+  // The stretch of its last planned path from ExploreConfig::blocked_start_m to blocked_ahead_m ahead of
+  // position_M costs more in its own plans for blocked_memory_s from now_s (graph/keep_out.hpp). Returns
+  // false (and records nothing) when there is no last path of that agent near position_M to take it from.
+  bool report_blocked(AgentId agent, const Eigen::Vector3d& position_M, double now_s);
+
   // Plan for the listed agents (the agents of this sub-map). now_s is the caller's clock.
   PlanResult plan(double now_s, std::span<const AgentId> agents, PlanMode mode);
 
@@ -60,6 +66,16 @@ class SubmapPlanner {
   size_t surface_voxels() const;
   size_t covered_surface_voxels() const;
   size_t scan_points_dropped() const;
+  // Teammates as obstacles, summed over plans: paths re-planned round a teammate, paths that ended short of
+  // a parked teammate, and blocked stretches recorded / in force in the last plan.
+  struct KeepOutCounters {
+    uint64_t paths_rerouted_round_teammate = 0;
+    uint64_t paths_held_for_teammate = 0;
+    uint64_t blocked_stretches = 0;
+    uint64_t blocked_without_path = 0;
+    int blocked_in_force = 0;
+  };
+  const KeepOutCounters& keep_out_counters() const { return keep_out_; }
   const ExploreConfig& config() const { return config_; }
 
  private:
@@ -70,6 +86,14 @@ class SubmapPlanner {
     bool returned = false;
     bool has_committed = false;                       // its next viewpoint, kept across replans
     Eigen::Vector3f committed = Eigen::Vector3f::Zero();
+    std::vector<Eigen::Vector3f> last_path;  // in G: the last path planned for it (blocked stretches come from it)
+    bool parked = false;                     // its last plan gave it nothing to explore (waiting, done, returning)
+    struct Blocked {
+      std::vector<Eigen::Vector3f> centres;  // in G
+      Eigen::Vector3f where = Eigen::Vector3f::Zero();  // where it gave up, in G
+      double until_s = 0;
+    };
+    std::vector<Blocked> blocked;
   };
   // The planner works in a grid frame G: M turned about z so that the walls of the first scan run along
   // the grid axes (world/grid_alignment.hpp). Everything inside is in G; the interface speaks M.
@@ -99,6 +123,7 @@ class SubmapPlanner {
   // Per plan: gives up surface the lidar can never cover from the ground the agents reach near it.
   void give_up_above_reach(const NavGraph& nav, const Roadmap& roadmap, std::span<const int> agent_nodes);
   size_t dropped_points_ = 0;
+  KeepOutCounters keep_out_;
 };
 
 }  // namespace muitare::explore

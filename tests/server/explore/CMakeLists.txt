@@ -17,3 +17,5 @@ muitare_test(test_server_explore_oracle SOURCES oracle_run_test.cpp LIBS muitare
 muitare_test(test_server_explore_garage SOURCES garage_ramp_test.cpp LIBS muitare_explore muitare_sim)
 # Cell layers aligned to floors: the layer table, floors in scans, the planner on two stacked floors.
 muitare_test(test_server_explore_floors SOURCES floor_layers_test.cpp LIBS muitare_explore_testworld)
+# Teammates and blocked stretches as temporary obstacles: the cost overlay and the planner on a corridor loop.
+muitare_test(test_server_explore_keep_out SOURCES keep_out_test.cpp LIBS muitare_explore_testworld)
