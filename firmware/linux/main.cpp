@@ -221,6 +221,7 @@ int main(int argc, char** argv) {
     agent->step(now);
     Pose3f T_A_B;
     if (split.take_odometry(T_A_B)) agent->on_odometry(T_A_B, now);
+    if (can_drive) agent->on_drive_stall(split.drive_stalled());  // the safety layer's stall check ORs it in
     ScanChunk chunk;
     for (int k = 0; lidar != nullptr && k < kMaxChunksPerTurn && lidar->next_chunk(chunk); ++k) {
       agent->on_scan_chunk(chunk.points, chunk.count, chunk.stamp_us);

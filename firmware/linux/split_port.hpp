@@ -1,7 +1,7 @@
 // Splits one bus port between the agent core and the drive node's messages: receive() hands the
 // core every frame except WheelOdometry / Attitude / DriveStatus from this agent's drive controller,
-// which go to the 3D drive odometry (firmware/core/drive/drive_odometry.hpp) and the drive state
-// instead. Sends pass straight through.
+// which go to the 3D drive odometry (firmware/core/drive/drive_odometry.hpp), the drive state and its
+// stall flags instead. Sends pass straight through.
 #pragma once
 
 #include "firmware/core/drive/drive_odometry.hpp"
@@ -24,8 +24,12 @@ class SplitPort : public can::Port {
       if (protocol::decode_id(out, id) != Status::kOk || id.src != drive_ || id.dst != agent_) return r;
       if (id.type == protocol::MsgType::kWheelOdometry) {
         protocol::WheelOdometry m;
-        if (protocol::decode(out, m) != Status::kOk) ++drive_malformed_;
-        else if (odometry_.add(m)) odometry_fresh_ = true;
+        if (protocol::decode(out, m) != Status::kOk) {
+          ++drive_malformed_;
+        } else {
+          wheel_stalled_ = (m.flags & protocol::kWheelStalled) != 0;
+          if (odometry_.add(m)) odometry_fresh_ = true;
+        }
         continue;
       }
       if (id.type == protocol::MsgType::kAttitude) {
@@ -53,6 +57,11 @@ class SplitPort : public can::Port {
     return true;
   }
   const protocol::DriveStatus& drive_status() const { return drive_status_; }
+  // The drive says a motor stalls: its latest WheelOdometry carries kWheelStalled or its latest DriveStatus
+  // kFaultMotorStall (fed to Agent::on_drive_stall; malformed frames change nothing).
+  bool drive_stalled() const {
+    return wheel_stalled_ || (drive_status_.fault_flags & protocol::kFaultMotorStall) != 0;
+  }
   const DriveOdometry& odometry() const { return odometry_; }
   // Frames from our drive of its three types that did not decode (what decoded but was not used is in
   // odometry().counters()).
@@ -64,6 +73,7 @@ class SplitPort : public can::Port {
   uint8_t drive_;
   DriveOdometry odometry_;
   bool odometry_fresh_ = false;
+  bool wheel_stalled_ = false;
   uint32_t drive_malformed_ = 0;
   protocol::DriveStatus drive_status_{};
 };

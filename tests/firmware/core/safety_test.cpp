@@ -406,6 +406,7 @@ struct Unit {
   FakeServer server;
   Agent agent;
   float x0 = 0, y0 = 0, yaw0 = 0;  // start pose in the world
+  bool drive_stall = false;        // what the drive reports (Agent::on_drive_stall) every step
   Unit() : server(link.server_port, true), agent(link.agent_port, drive) {}
 };
 
@@ -464,6 +465,7 @@ struct Scene {
       for (size_t i = 0; i < units.size(); ++i) {
         Unit& u = *units[i];
         if (now % 10'000 == 0) u.agent.on_odometry(odometry(i), now);
+        u.agent.on_drive_stall(u.drive_stall);
         if (now % 100'000 == 50'000) {
           const std::vector<LidarPoint> pts = world.scan(i);
           for (size_t k = 0; k < pts.size(); k += 256) u.agent.on_scan_chunk(pts.data() + k, std::min<size_t>(256, pts.size() - k), now);
@@ -637,6 +639,33 @@ TEST(SafetyScene, AStalledDriveBacksOffEvenWhenTheLidarSeesNothing) {
   EXPECT_GE(c.stalls, 1u);
   EXPECT_GE(c.backoffs, 1u);
   EXPECT_EQ(c.stops, 0u);
+}
+
+TEST(SafetyScene, TheDrivesOwnStallReportBacksOffOnAClearWay) {
+  // Nothing in the way and the wheels turn as commanded: only the drive's flag (a motor stall the
+  // commanded-vs-measured check cannot see) says stalled, from 2 s to 2.6 s.
+  for (bool flagged : {false, true}) {
+    auto s = std::make_unique<Scene>();
+    s->add_robot(0, 0, 0);
+    s->run(50'000);
+    s->send_path(0, {{0, 0}, {20, 0}});
+    s->run(2'000'000);
+    const float x_before = s->world.robots[0].x;
+    EXPECT_GT(x_before, 1.0f) << "it drives";
+    s->units[0]->drive_stall = flagged;
+    s->run(2'600'000);
+    s->units[0]->drive_stall = false;
+    s->run(6'000'000);
+    const SafetyCounters& c = s->units[0]->agent.counters().safety;
+    if (flagged) {
+      EXPECT_EQ(c.stalls, 1u) << "one stall onset";
+      EXPECT_GE(c.backoffs, 1u);
+    } else {
+      EXPECT_EQ(c.stalls, 0u);
+      EXPECT_EQ(c.backoffs, 0u);
+    }
+    EXPECT_EQ(c.stops, 0u);
+  }
 }
 
 TEST(SafetyScene, ATurnOnTheSpotIntoABoxIsAStallAndBacksOff) {

@@ -1,6 +1,6 @@
 # Tests of firmware/linux/ (muitare-agent's Linux ports): the VLP-16 UDP source over loopback, and the
 # hardware-in-loop lidar path end to end (simulator -> emitter -> UDP -> source) when the simulator is built.
-muitare_test(test_fw_linux SOURCES vlp16_udp_source_test.cpp LIBS muitare_agent_linux)
+muitare_test(test_fw_linux SOURCES vlp16_udp_source_test.cpp split_port_test.cpp LIBS muitare_agent_linux)
 
 if(TARGET muitare_sim)
   if(TARGET muitare_sim_vlp16)
