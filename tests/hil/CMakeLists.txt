@@ -9,16 +9,15 @@ add_dependencies(test_hil_robustness muitare-canbus muitare-server muitare-agent
 # The whole run: userspace bus (vcan0 is not guaranteed), `make hil`'s defaults (campus-patch, 3 robots
 # released near each other, seed 4, 120 s, lidar at 360 columns) with all its checks, RUN_SERIAL: a
 # real-time run that CI's `ctest -j2` would otherwise put beside the heaviest tests on 2 cores.
-# The merge count is printed, not required. Session 5 (docs/hil.md): with the merge engine's contradiction
-# fixes every run with a correct candidate merged in 10 make-hil runs of 8160d32 (8 merged, 2 had no
-# candidate: robots stalled against each other) and 3 of 3 ctest runs of 1094e3c merged, but 2 of 5 more
-# make-hil runs of 1094e3c lost a true candidate to the contradiction rules (history 4 / 4, live 4
-# against 1 pair), so a merge within 120 s is still not sure enough for CI (about 1 run in 4 without).
-# What is checked, and can fail: a merge candidate within 1.5 m / 5 degrees of the truth (the offline
-# replay of the run's can.log through the same engine), and no wrong merge.
+# At least one merge is required (session 7, docs/hil.md): 9 of 10 make-hil runs of the verification-path
+# fix merged (0 wrong; the tenth lost its only early true candidate, 5 degrees off, to the free-space
+# check); sessions 5-6 merged in 8 of 10 (robots stalled together; a verifier circling between two
+# waypoints; a verifier holding with nothing left to repeat). Also checked: a merge candidate within
+# 1.5 m / 5 degrees of the truth (the offline replay of the run's can.log through the same engine), and
+# no wrong merge. A run that fails only these overlap checks is run once more (below).
 add_test(NAME hil_run
   COMMAND ${CMAKE_SOURCE_DIR}/tools/hil/run ${CMAKE_BINARY_DIR} --bus userspace --seconds 120
-          --out ${CMAKE_BINARY_DIR}/hil-runs --name ctest --min-merges 0 --min-correct-candidates 1
+          --out ${CMAKE_BINARY_DIR}/hil-runs --name ctest --min-merges 1 --min-correct-candidates 1
           --overlap-retries 1)
 # One more run, only when a run failed nothing but the checks that need an overlap driven and found within
 # 120 s (the correct candidate): which robots meet when is real-time timing (session 5: 2 of 21 runs had two
