@@ -23,6 +23,71 @@ constexpr double kKeepPreviousFactor = 1.15;
 constexpr double kKeepPreviousSlackM = 5.0;
 // A metre of height difference counts as this many horizontal metres when a cell is approached from afar.
 constexpr double kFarAnchorHeightWeight = 3.0;
+
+// Per cell, the ground frontiers an agent could still resolve, and whether the cell has reachable ground
+// near it to judge the others by (see beyond_reach).
+struct FrontiersInReach {
+  std::unordered_map<uint64_t, int> resolvable;  // cell -> frontiers on reachable ground or within reach of it
+  std::unordered_map<uint64_t, int> judged;      // cell -> frontiers judged (reachable ground near the cell)
+};
+
+// A ground frontier is resolved when the columns next to it are observed at its height. The world model
+// records hits only (no ray casting), and beyond the rim of ground raised above the floor (a roof, a tree's
+// canopy, a ceiling seen from below) there is only air, so such a frontier is resolved only by standing on
+// that ground, never from below. While no agent reaches it, and it lies more than clearance_m above every
+// reachable ground near it (so it is no floor that merely is not joined yet: a corridor's floor beyond the
+// lidar's ring gap stays routed), it is not worth routing to; the way up, if there is one (a ramp), is
+// reachable ground with frontiers of its own. campus-patch: canopies and roofs at 1.4-8 m kept about 35 cells
+// exploring for ever with 100 % of the volume seen. Reachable ground near a frontier: the highest reachable
+// roadmap node in the cell columns within ceil(coverage_range / cell size) cells.
+FrontiersInReach frontiers_in_reach(const WorldModel& world, const NavGraph& nav, const Roadmap& rm,
+                                    const std::vector<char>& reachable, const ExploreConfig& cfg) {
+  FrontiersInReach out;
+  const double raised = cfg.clearance_m;
+  const int n = std::max(1, static_cast<int>(std::ceil(cfg.coverage_range_m / cfg.cell_size_xy_m)));
+  std::unordered_map<uint64_t, float> top;  // highest reachable ground per cell column (cx, cy, 0)
+  for (int r = 0; r < rm.graph.size(); ++r) {
+    if (!reachable[r]) continue;
+    const Eigen::Vector3f p = rm.graph.pos[r];
+    const Index3 ci = world.cell_index(p.cast<double>());
+    auto [it, inserted] = top.try_emplace(pack_key({ci.x, ci.y, 0}), p.z());
+    if (!inserted) it->second = std::max(it->second, p.z());
+  }
+  for (int v = 0; v < nav.graph.size(); ++v) {
+    if (!nav.frontier[v]) continue;
+    const Eigen::Vector3f p = nav.graph.pos[v];
+    const uint64_t cell = world.cell_key(p.cast<double>());
+    const int r = v < static_cast<int>(rm.node_of_fine.size()) ? rm.node_of_fine[v] : -1;
+    if (r >= 0 && reachable[r]) {
+      ++out.resolvable[cell];
+      continue;
+    }
+    const Index3 ci = unpack_key(cell);
+    float ground = -1e30f;
+    bool any = false;
+    for (int dx = -n; dx <= n; ++dx)
+      for (int dy = -n; dy <= n; ++dy)
+        if (auto it = top.find(pack_key({ci.x + dx, ci.y + dy, 0})); it != top.end()) {
+          any = true;
+          ground = std::max(ground, it->second);
+        }
+    if (!any) continue;  // no reachable ground near it: nothing to judge by (counted neither way)
+    ++out.judged[cell];
+    if (p.z() <= ground + raised) ++out.resolvable[cell];
+  }
+  return out;
+}
+
+// An exploring cell that is exploring only for its frontiers, and whose frontiers no agent can resolve
+// (some judged, fewer resolvable than the exploring threshold), is not routed (GlobalPlan::beyond_reach_cells).
+bool beyond_reach(const WorldModel::CellCounts& counts, const FrontiersInReach& f, uint64_t cell,
+                  const ExploreConfig& cfg) {
+  if (counts.uncovered >= cfg.cell_min_uncovered) return false;
+  const auto j = f.judged.find(cell);
+  if (j == f.judged.end() || j->second == 0) return false;
+  const auto r = f.resolvable.find(cell);
+  return (r == f.resolvable.end() ? 0 : r->second) < cfg.cell_min_frontiers;
+}
 }
 
 GlobalPlan GlobalPlanner::plan(const WorldModel& world, const NavGraph& nav, const Roadmap& rm,
@@ -65,6 +130,7 @@ GlobalPlan GlobalPlanner::plan(const WorldModel& world, const NavGraph& nav, con
     if (cell_state(counts, cfg) == CellState::kExploring) keys.push_back(key);
   }
   std::sort(keys.begin(), keys.end());
+  const FrontiersInReach in_reach = frontiers_in_reach(world, nav, rm, reachable, cfg);
   std::vector<uint64_t> cells;
   std::vector<int> anchor;
   const double hxy = cfg.local_horizon_half_xy_m, hz = cfg.local_horizon_half_z_m;
@@ -83,6 +149,11 @@ GlobalPlan GlobalPlanner::plan(const WorldModel& world, const NavGraph& nav, con
       out.unassigned_cells.push_back(key);
       continue;
     }
+    if (beyond_reach(world.cells().at(key), in_reach, key, cfg)) {
+      ++out.beyond_reach_cells;
+      out.unassigned_cells.push_back(key);
+      continue;
+    }
     int best = -1;
     double best_d = 1e300;
     auto consider = [&](const std::vector<int>& list, bool own_cell) {
@@ -90,7 +161,8 @@ GlobalPlan GlobalPlanner::plan(const WorldModel& world, const NavGraph& nav, con
         const Eigen::Vector3d p = road.pos[v].cast<double>();
         const double dxy = std::hypot(p.x() - center.x(), p.y() - center.y());
         if (!own_cell) {
-          const double zlo = ci.z * cfg.cell_size_z_m - cfg.cell_size_z_m, zhi = (ci.z + 1) * cfg.cell_size_z_m;
+          // The cell's layer and the one below it (layers follow the floors; the plain grid without floors).
+          const double zlo = world.cell_bounds({ci.x, ci.y, ci.z - 1}).min.z(), zhi = world.cell_bounds(ci).max.z();
           if (dxy > cfg.cell_anchor_radius_m || p.z() < zlo || p.z() > zhi) continue;
         }
         const double d = dxy + (own_cell ? 0.0 : 1000.0);  // prefer ground inside the cell

@@ -44,6 +44,10 @@ struct GlobalPlan {
   int local_cells = 0;        // exploring cells left to the local planners (inside a horizon)
   int unreachable_cells = 0;  // exploring cells no agent can reach (no reachable roadmap node at all)
   int settled_cells = 0;      // exploring cells not routed because they are settled (GlobalPlanRequest::settled)
+  // Exploring cells not routed because only frontiers keep them exploring and those cannot be resolved: on
+  // ground no agent reaches, raised more than clearance_m above the reachable ground near it (roofs,
+  // canopies, ceilings seen from below). They stay exploring in the counts but do not block completion.
+  int beyond_reach_cells = 0;
   std::vector<uint64_t> unreachable_cell_keys;  // those cells (sorted)
   // Routed cells without reachable ground in or beside them, approached at the nearest reachable node
   // (far_anchor_nodes, traversability node ids, same order).

@@ -152,11 +152,15 @@ LocalPlan LocalPlanner::plan(const WorldModel& world, const NavGraph& nav, const
   out.coverable_cells.erase(std::unique(out.coverable_cells.begin(), out.coverable_cells.end()), out.coverable_cells.end());
   if (req.judge_from_pose) {
     // Cells wholly in the horizon (in xy, and at the agent's level) with nothing coverable are exhausted.
+    // The cell's box is its layer's (world cell_bounds: layers follow the floors found; in a one-level world
+    // the plain cell_size_z_m grid, as before). With the plain grid's box instead, a layer that starts low
+    // (campus-patch: canopies and roofs found as floors, layer 1 at 1.7-3.6 m) looked 5 m up and was never
+    // judged, so its cells kept the run from completing with 100 % seen.
     for (const auto& [key, counts] : world.cells()) {
       if (counts.exhausted) continue;
-      const Index3 ci = unpack_key(key);
-      const Eigen::Vector3d cmin(ci.x * cfg.cell_size_xy_m, ci.y * cfg.cell_size_xy_m, ci.z * cfg.cell_size_z_m);
-      const Eigen::Vector3d cmax = cmin + Eigen::Vector3d(cfg.cell_size_xy_m, cfg.cell_size_xy_m, cfg.cell_size_z_m);
+      const WorldModel::CellBox box = world.cell_bounds(unpack_key(key));
+      const Eigen::Vector3d& cmin = box.min;
+      const Eigen::Vector3d& cmax = box.max;
       if (cmin.x() < lo.x() || cmin.y() < lo.y() || cmax.x() > hi.x() || cmax.y() > hi.y()) continue;
       if (cmax.z() < agent.z() - 1.0 || cmin.z() > agent.z() + cfg.clearance_m + 1.0) continue;
       if (!std::binary_search(out.coverable_cells.begin(), out.coverable_cells.end(), key)) out.exhausted_cells.push_back(key);

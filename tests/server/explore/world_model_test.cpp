@@ -7,6 +7,7 @@
 #include <limits>
 
 #include "server/explore/global/global_planner.hpp"
+#include "server/explore/graph/nav_graph.hpp"
 #include "synthetic_world.hpp"
 
 namespace muitare::explore {
@@ -191,6 +192,46 @@ TEST(WorldModel, FarPointsDoNotCloseTheFreeSpaceAboveGroundSeenFromNear) {
   w4.add_scan(afar, post(5.05, 0.05, afar));
   w4.update();
   for (float z : ground_levels(w4, 5.05, 0.05)) EXPECT_GT(z, 1.5f);
+}
+
+// Ground raised above the floor that no agent reaches (a roof seen from below the rim, a canopy) has
+// frontiers all round that no scan from the floor can resolve (the map records hits, and beyond the rim is
+// air): its cell is not routed. Floor-level ground that is merely not joined (beyond a gap) stays routed.
+TEST(GlobalPlannerCells, RaisedUnreachableFrontiersAreNotRoutedFloorLevelOnesAre) {
+  ExploreConfig cfg;
+  WorldModel w(cfg);
+  const Eigen::Isometry3d S = at(17, 5, cfg.sensor_height_m);
+  std::vector<Eigen::Vector3f> pts;
+  auto add = [&](double x, double y, double z) { pts.push_back((S.inverse() * Eigen::Vector3d(x, y, z)).cast<float>()); };
+  for (double x = 0.1; x < 20; x += 0.25)  // the agents' floor, 20 x 20 m, walled all round (no frontier)
+    for (double y = 0.1; y < 20; y += 0.25) add(x, y, 0);
+  for (double t = 0.1; t < 20; t += 0.25)
+    for (double z = 0.1; z < 2.6; z += 0.2) add(t, 0.05, z), add(t, 19.95, z), add(0.05, t, z), add(19.95, t, z);
+  for (double x = 23.1; x < 28; x += 0.25)  // a roof 4 m up beyond the wall, within coverage range
+    for (double y = 2.1; y < 8; y += 0.25) add(x, y, 4.0);
+  for (double x = 23.1; x < 28; x += 0.25)  // floor-level ground beyond the wall, not joined
+    for (double y = 12.1; y < 18; y += 0.25) add(x, y, 0.0);
+  w.add_scan(S, pts);
+  w.update();
+  const uint64_t roof = w.cell_key({25, 5, 4}), floor_beyond = w.cell_key({25, 15, 0});
+  ASSERT_TRUE(w.cells().count(roof));
+  ASSERT_TRUE(w.cells().count(floor_beyond));
+  ASSERT_EQ(cell_state(w.cells().at(roof), cfg), CellState::kExploring);
+  ASSERT_GE(w.cells().at(roof).frontiers, cfg.cell_min_frontiers);
+  ASSERT_LT(w.cells().at(roof).uncovered, cfg.cell_min_uncovered);
+  ASSERT_EQ(cell_state(w.cells().at(floor_beyond), cfg), CellState::kExploring);
+  const NavGraph nav = build_nav_graph(w);
+  const Roadmap rm = build_roadmap(nav, 12);
+  GlobalPlanRequest req;
+  req.agent_nodes = {nav.find_node({10, 10, 1}, 2.5, 0.5, 2)};
+  ASSERT_GE(req.agent_nodes[0], 0);
+  GlobalPlanner gp(cfg);
+  const GlobalPlan plan = gp.plan(w, nav, rm, req);
+  const std::vector<uint64_t>& routed = plan.cells[0];
+  EXPECT_EQ(std::count(routed.begin(), routed.end(), roof), 0) << "routed to a roof nobody can stand on";
+  EXPECT_GE(plan.beyond_reach_cells, 1);
+  EXPECT_EQ(std::count(routed.begin(), routed.end(), floor_beyond), 1) << "floor beyond a gap must stay routed";
+  EXPECT_TRUE(std::binary_search(plan.unassigned_cells.begin(), plan.unassigned_cells.end(), roof));
 }
 
 }  // namespace
