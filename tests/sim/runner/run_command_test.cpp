@@ -25,6 +25,7 @@ TEST(RunCommand, BadInputIsAClearError) {
       {{"rooms", "--corrupt-paths", "1.5"}, 2, "corrupt-paths"},
       {{"rooms", "--stuck-after", "0"}, 2, "stuck-after"},
       {{"rooms", "--completion-rule", "never"}, 2, "completion-rule"},
+      {{"rooms", "--safety", "maybe"}, 2, "--safety"},
       {{"rooms", "--agents", "2", "--reboot", "3@10"}, 2, "--reboot"},
       {{"rooms", "--reboot", "x@y"}, 2, "--reboot"},
       {{"rooms", "--bandwidth", "10"}, 2, "bandwidth"},
@@ -58,6 +59,26 @@ TEST(RunCommand, CompletionRuleIsPassedToTheRunAndReported) {
     ASSERT_EQ(rc, 0) << err;
     const std::string summary = read_file(out_dir + "/" + rule + "/summary.json");
     EXPECT_NE(summary.find("\"completion_rule\": \"" + rule + "\""), std::string::npos) << rule;
+  }
+}
+
+// The firmware safety layer is off unless --safety on says otherwise (docs/firmware.md: why not on by
+// default yet): the report says which.
+TEST(RunCommand, SafetyLayerIsOffByDefaultAndOnOnRequest) {
+  const std::string sim = tool("muitare-sim");
+  const std::string out_dir = "/tmp/muitare-test-" + std::to_string(::getpid()) + "-safety";
+  const std::vector<std::pair<std::string, std::vector<std::string>>> cases = {
+      {"default", {}}, {"on", {"--safety", "on"}}, {"off", {"--safety", "off"}}};
+  for (const auto& [name, flag] : cases) {
+    std::vector<std::string> argv = {sim, "run", "rooms", "--agents", "1", "--time-cap", "2", "--progress", "off",
+                                     "--out", out_dir, "--name", name};
+    argv.insert(argv.end(), flag.begin(), flag.end());
+    std::string out, err;
+    ASSERT_EQ(run(argv, "run-safety", &out, &err, 120000), 0) << err;
+    const std::string summary = read_file(out_dir + "/" + name + "/summary.json");
+    const bool on = name == "on";
+    EXPECT_NE(summary.find(std::string("\"firmware_safety\": ") + (on ? "true" : "false")), std::string::npos)
+        << name << ": " << summary.substr(0, 200);
   }
 }
 
