@@ -132,7 +132,11 @@ struct MergeConfig {
   double icp_voxel_m = 0.3;            // downsampling of the accumulated clouds before ICP
   // The refinement at the merge (precision of the merged transform): more keyframes of the overlap and a
   // last stage at a finer voxel (0 = none) with half the correspondence distance.
-  int merge_icp_max_keyframes = 8;
+  // 16 (8 before session 7): the overlap's first 8 pairs left later pairs out of the final alignment;
+  // replayed on 72 HIL logs (89 merges, the same decisions) the rotation error at the overlap fell from a
+  // median 0.90 to 0.76 degrees (within 1 degree: 50 -> 54 merges), translation unchanged (median
+  // 0.13 m); 32 or 64 gave the same (overlaps at the merge are at most about 16 pairs).
+  int merge_icp_max_keyframes = 16;
   double merge_icp_final_voxel_m = 0.15;
   // Points farther than this from their own sensor are left out of the ICP clouds: far returns are sparse
   // and mostly seen from one side only, so they only lower the inlier ratio of a true overlap (the
