@@ -33,6 +33,7 @@ TEST(ServerPathBlocked, CountedOncePerAgentAndStepNotForeign) {
   EXPECT_EQ(server.link().counters().paths_blocked, 3u) << "every frame counted on the link";
   EXPECT_EQ(server.stats().paths_blocked, 2u) << "one replan reason per agent and step";
   EXPECT_EQ(server.link().counters().frames_foreign, 0u);
+  EXPECT_EQ(server.stats().blocked_stretches, 0u) << "no planner knows these agents (no keyframe, no path yet)";
   // A later event of agent 2 is a new one.
   agent_port->send(protocol::encode(blocked_event(9, 11), 2, protocol::kServerNode), 2000);
   bus.advance_to(3000);
