@@ -121,15 +121,16 @@ struct ExploreConfig {
   // ground within teammate_keep_out_m of a teammate (and nearer to it than to the planned agent, so an agent
   // can always move away from a teammate beside it) cost teammate_node_penalty_m more each (crossing a
   // teammate costs about 4 of them), parked_teammate_node_penalty_m for a parked teammate (its last plan
-  // gave it nothing to do: it will not move out of the way), whose roadmap node also costs
-  // parked_teammate_roadmap_penalty_m more to enter (global routes go round it or leave the cells beyond it
-  // to that teammate). A path that still passes within teammate_keep_out_m of a teammate is re-planned there
-  // round it, or, if there is no way round a parked one, ends before it (the agent waits).
+  // gave it nothing to do: it will not move out of the way), whose roadmap node can also cost
+  // parked_teammate_roadmap_penalty_m more to enter (0, off: at 1000 it made rooms/3 seed 5 oracle declare
+  // completion at 11 s with 86 % explored, docs/explore.md). A path that still passes within
+  // teammate_keep_out_m of a teammate is re-planned there round it, or, if there is no way round a parked
+  // one, ends before it (the agent waits).
   bool teammates_as_obstacles = true;
   double teammate_keep_out_m = 1.0;
   double teammate_node_penalty_m = 10;
   double parked_teammate_node_penalty_m = 1000;
-  double parked_teammate_roadmap_penalty_m = 1000;
+  double parked_teammate_roadmap_penalty_m = 0;
   // Where an agent gave its path up (PathEvent kBlocked, SubmapPlanner::report_blocked): discs of
   // blocked_radius_m every blocked_radius_m along its last path from blocked_start_m to blocked_ahead_m
   // ahead of its position cost blocked_node_penalty_m more per node entered, in that agent's plans only,
