@@ -104,6 +104,12 @@ struct MergeConfig {
   // 0 new pairs had rejected true HIL candidates (docs/merge.md, "Session 6"); the planted aliased rooms
   // (23 against 1) are far beyond it.
   ContradictionTest contradiction_test;
+  // The history rule's test is less forgiving (alpha 0.05: disagreements must outnumber agreements by 3,
+  // ln 20 / ln 3 = 2.7). Session 7: a VM run merged an 8.6 deg alias on history 1 agree / 5 disagree that
+  // alpha 0.01 let through; the live rule keeps 0.01 because a true HIL candidate had 4 live contradictions
+  // against 0 new pairs. Replays at 0.05 for the history rule: 16 garage logs the same decisions, 72 HIL
+  // logs the same merges except one true 0.66 m merge (0 wrong either way).
+  ContradictionTest history_contradiction_test{0.25, 0.75, 0.05};
   // Free-space consistency (mui-tare, free_space_check.hpp): both segments' scans overlaid through T; a
   // transform whose overlaid points fall into space the other agent saw empty in more than this share
   // (measured: true overlaps 2-5 % in the garage and on campus-patch, 10 % for a rebooted agent in the

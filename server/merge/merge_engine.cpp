@@ -464,7 +464,7 @@ struct MergeEngine::Impl {
     c.history_agree = h.agree;
     c.history_disagree = h.disagree;
     return h.disagree >= cfg.min_contradictions && h.disagree > cfg.max_history_contradiction_share * (h.disagree + h.agree) &&
-           contradiction_significant(h.disagree, h.agree, cfg.contradiction_test);
+           contradiction_significant(h.disagree, h.agree, cfg.history_contradiction_test);
   }
 
   enum class Detection : uint8_t { kCreated, kInvalid, kSuppressed };

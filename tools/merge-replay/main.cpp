@@ -74,6 +74,7 @@ int main(int argc, char** argv) {
       if (name == "contradiction_p_true") field = &cfg.contradiction_test.p_true;
       if (name == "contradiction_p_alias") field = &cfg.contradiction_test.p_alias;
       if (name == "contradiction_alpha") field = &cfg.contradiction_test.alpha;
+      if (name == "history_contradiction_alpha") field = &cfg.history_contradiction_test.alpha;
       if (name == "merge_icp_final_voxel_m") field = &cfg.merge_icp_final_voxel_m;
       if (name == "max_free_space_violation_share") field = &cfg.max_free_space_violation_share;
       if (name == "min_horizontal_observability") field = &cfg.min_horizontal_observability;

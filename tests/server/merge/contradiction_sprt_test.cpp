@@ -33,6 +33,19 @@ TEST(ContradictionSprt, TheSessionsCases) {
   EXPECT_TRUE(contradiction_significant(6, 1, t));
 }
 
+TEST(ContradictionSprt, TheHistoryRuleIsLessForgiving) {
+  const MergeConfig cfg;
+  // Session 7: a VM run's 8.6 deg alias had history 1 agree / 5 disagree; the live rule's alpha 0.01 lets
+  // that through, the history rule's 0.05 does not (disagreements must outnumber agreements by 3).
+  EXPECT_FALSE(contradiction_significant(5, 1, cfg.contradiction_test));
+  EXPECT_TRUE(contradiction_significant(5, 1, cfg.history_contradiction_test));
+  EXPECT_FALSE(contradiction_significant(4, 2, cfg.history_contradiction_test));
+  EXPECT_TRUE(contradiction_significant(3, 0, cfg.history_contradiction_test));
+  // The true HIL candidates' history counts stay below it.
+  EXPECT_FALSE(contradiction_significant(4, 4, cfg.history_contradiction_test));
+  EXPECT_FALSE(contradiction_significant(8, 9, cfg.history_contradiction_test));
+}
+
 TEST(ContradictionSprt, AMisconfiguredTestNeverRejects) {
   for (const ContradictionTest bad : {ContradictionTest{0.0, 0.75, 0.01}, ContradictionTest{0.25, 1.0, 0.01},
                                       ContradictionTest{0.6, 0.5, 0.01}, ContradictionTest{0.25, 0.75, 0.0},
