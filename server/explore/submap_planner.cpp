@@ -42,6 +42,17 @@ Eigen::Vector3f nearest_on_segment(const Eigen::Vector3f& a, const Eigen::Vector
   return a + t * (b - a);
 }
 float horizontal_d2(const Eigen::Vector3f& a, const Eigen::Vector3f& b) { return (a - b).head<2>().squaredNorm(); }
+
+// Costs a teammate's keep-out disc for the agent standing at self_node: only the ground nearer to the teammate
+// than to the agent (so the agent can always move away from it), never the agent's own node.
+void penalize_teammate(ScopedEdgeCosts& costs, const NavGraph& nav, int self_node, const Eigen::Vector3f& mate,
+                       double radius_m, double penalty_m) {
+  const Eigen::Vector3f self = nav.graph.pos[self_node];
+  const KeepOutDisc disc{mate, static_cast<float>(radius_m), kKeepOutBandM, kKeepOutBandM};
+  costs.penalize_disc(nav, disc, static_cast<float>(penalty_m), [&](int v) {
+    return v != self_node && horizontal_d2(nav.graph.pos[v], mate) < horizontal_d2(nav.graph.pos[v], self);
+  });
+}
 }  // namespace
 
 const char* to_string(AgentStatus s) {
@@ -447,17 +458,13 @@ PlanResult SubmapPlanner::plan(double now_s, std::span<const AgentId> agent_ids,
     // This agent's keep-out costs on the traversability graph: its teammates (the ground nearer to them than
     // to it) and its blocked stretches still in force; undone at the end of this agent's turn.
     ScopedEdgeCosts fine_costs(nav.graph);
-    const Eigen::Vector3f self = nav.graph.pos[agent_node[i]];
     if (keep_out) {
       for (size_t j : active) {
         if (j == i) continue;
-        const Eigen::Vector3f mate = nav.graph.pos[agent_node[j]];
-        const KeepOutDisc disc{mate, static_cast<float>(config_.teammate_keep_out_m), kKeepOutBandM, kKeepOutBandM};
         const double penalty =
             agents_[agent_ids[j]].parked ? config_.parked_teammate_node_penalty_m : config_.teammate_node_penalty_m;
-        fine_costs.penalize_disc(nav, disc, static_cast<float>(penalty), [&](int v) {
-          return v != agent_node[i] && horizontal_d2(nav.graph.pos[v], mate) < horizontal_d2(nav.graph.pos[v], self);
-        });
+        penalize_teammate(fine_costs, nav, agent_node[i], nav.graph.pos[agent_node[j]], config_.teammate_keep_out_m,
+                          penalty);
       }
     }
     std::erase_if(st.blocked, [&](const AgentState::Blocked& b) { return b.until_s <= now_s; });
@@ -612,14 +619,10 @@ PlanResult SubmapPlanner::plan(double now_s, std::span<const AgentId> agent_ids,
       const int goal = nav.find_node(st.start_M, kGroundBelowPose, kGroundAbovePose, kGroundSearchCells);
       // The way home keeps off parked teammates (done ones stand at their starts).
       ScopedEdgeCosts home_costs(nav.graph);
-      const Eigen::Vector3f self = nav.graph.pos[agent_node[i]];
       for (size_t j : active) {
         if (!keep_out || j == i || !agents_[agent_ids[j]].parked) continue;
-        const Eigen::Vector3f mate = nav.graph.pos[agent_node[j]];
-        const KeepOutDisc disc{mate, static_cast<float>(config_.teammate_keep_out_m), kKeepOutBandM, kKeepOutBandM};
-        home_costs.penalize_disc(nav, disc, static_cast<float>(config_.parked_teammate_node_penalty_m), [&](int v) {
-          return v != agent_node[i] && horizontal_d2(nav.graph.pos[v], mate) < horizontal_d2(nav.graph.pos[v], self);
-        });
+        penalize_teammate(home_costs, nav, agent_node[i], nav.graph.pos[agent_node[j]], config_.teammate_keep_out_m,
+                          config_.parked_teammate_node_penalty_m);
       }
       const std::vector<int> nodes = goal >= 0 ? astar(nav.graph, agent_node[i], goal) : std::vector<int>{};
       if (nodes.empty()) {

@@ -463,6 +463,7 @@ struct SimRun::Impl {
             {"starts_resent", server->stats().starts_resent},
             {"starts_unheard", server->stats().starts_unheard},
             {"paths_blocked", server->stats().paths_blocked},
+            {"blocked_stretches", server->stats().blocked_stretches},  // session 7: kept as a cost for 15 s
             {"firmware_starts_while_exploring", starts_while_exploring},
             {"isotp_duplicate_frames", server->link().isotp_counters().duplicate_frames},
             {"keyframes_without_motion", without_motion},
