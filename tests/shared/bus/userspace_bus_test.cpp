@@ -153,11 +153,13 @@ TEST(UserspaceBus, OwnMessagesOnlyWhenAsked) {
   auto a = bus.client(echo);
   auto b = bus.client();
   bus.wait_clients(2);
+  // a's echo is awaited before b sends: two clients' sockets are read by the bus in whatever order they
+  // become readable, so frames sent at once by two clients have no order to assert (a CI run saw b's first).
   ASSERT_EQ(a->send(numbered(1, 1), deadline_in_ms(100)), can::SendResult::kSent);
-  ASSERT_EQ(b->send(numbered(2, 2), deadline_in_ms(100)), can::SendResult::kSent);
   can::Frame f;
   ASSERT_TRUE(receive_wait(*a, f));
-  EXPECT_EQ(f.data[0], 1);  // own frame first: bus order
+  EXPECT_EQ(f.data[0], 1);  // its own frame, as asked
+  ASSERT_EQ(b->send(numbered(2, 2), deadline_in_ms(100)), can::SendResult::kSent);
   ASSERT_TRUE(receive_wait(*a, f));
   EXPECT_EQ(f.data[0], 2);
   ASSERT_TRUE(receive_wait(*b, f));
