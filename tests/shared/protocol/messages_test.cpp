@@ -18,6 +18,21 @@ std::string describe(const can::Frame& f) {
   return buf;
 }
 
+// The checks every fixed-length message shares: one byte short is malformed, another message version is
+// refused, and a decoder of another message type does not take it. f is a valid frame of Msg.
+template <class Msg, class Other>
+void expect_length_version_and_type_checked(const can::Frame& f) {
+  Msg d;
+  can::Frame short_frame = f;
+  short_frame.len = static_cast<uint8_t>(f.len - 1);
+  EXPECT_EQ(decode(short_frame, d), Status::kMalformed);
+  can::Frame other_version = f;
+  other_version.can_id = (other_version.can_id & ~(0x3u << 24)) | (2u << 24);
+  EXPECT_EQ(decode(other_version, d), Status::kBadVersion);
+  Other other;
+  EXPECT_EQ(decode(f, other), Status::kUnsupported);
+}
+
 TEST(Ids, LayoutFieldByField) {
   const uint32_t id = make_id(Priority::kControl, 1, MsgType::kControlCommand, 3, 0);
   EXPECT_EQ(id, (1u << 26) | (1u << 24) | (0x20u << 16) | (3u << 8) | 0u);
@@ -348,14 +363,7 @@ TEST(Messages, AttitudeRejectsMalformedFrames) {
   EXPECT_EQ(decode(f, d), Status::kMalformed);
   put16(2, 15708);
   EXPECT_EQ(decode(f, d), Status::kOk);
-  can::Frame short_frame = encode(Attitude{}, 0x41, 1);
-  short_frame.len = 7;
-  EXPECT_EQ(decode(short_frame, d), Status::kMalformed);
-  can::Frame other_version = encode(Attitude{}, 0x41, 1);
-  other_version.can_id = (other_version.can_id & ~(0x3u << 24)) | (2u << 24);
-  EXPECT_EQ(decode(other_version, d), Status::kBadVersion);
-  WheelOdometry w;
-  EXPECT_EQ(decode(encode(Attitude{}, 0x41, 1), w), Status::kUnsupported);
+  expect_length_version_and_type_checked<Attitude, WheelOdometry>(encode(Attitude{}, 0x41, 1));
   char text[128];
   describe_frame(encode(Attitude{0.1f, -0.2f, 0.05f, 42}, 0x41, 1), text, sizeof text);
   EXPECT_STREQ(text, "Attitude 65->1 roll=0.1000 pitch=-0.2000 yaw_rate=0.0500 stamp_ms=42");
@@ -384,14 +392,7 @@ TEST(Messages, KeyframeAckRoundTripAndChecks) {
   EXPECT_EQ(decode(reserved, d), Status::kMalformed);
   can::Frame no_session = encode(KeyframeAck{0, 1, 1, 0}, kServerNode, 3);
   EXPECT_EQ(decode(no_session, d), Status::kMalformed);
-  can::Frame short_frame = f;
-  short_frame.len = 7;
-  EXPECT_EQ(decode(short_frame, d), Status::kMalformed);
-  can::Frame other_version = f;
-  other_version.can_id = (other_version.can_id & ~(0x3u << 24)) | (2u << 24);
-  EXPECT_EQ(decode(other_version, d), Status::kBadVersion);
-  Ack ack;
-  EXPECT_EQ(decode(f, ack), Status::kUnsupported);
+  expect_length_version_and_type_checked<KeyframeAck, Ack>(f);
 }
 
 // PathEvent (session 6): an agent's "this path is blocked" report. Every field round-trips, unknown
@@ -416,14 +417,7 @@ TEST(Messages, PathEventRoundTripAndChecks) {
     EXPECT_EQ(decode(bad, d), Status::kMalformed) << int(ev);
   }
   EXPECT_EQ(decode(encode(PathEvent{1, PathEventKind::kBlocked, 0, 0, 0}, 5, kServerNode), d), Status::kMalformed);
-  can::Frame short_frame = f;
-  short_frame.len = 7;
-  EXPECT_EQ(decode(short_frame, d), Status::kMalformed);
-  can::Frame other_version = f;
-  other_version.can_id = (other_version.can_id & ~(0x3u << 24)) | (2u << 24);
-  EXPECT_EQ(decode(other_version, d), Status::kBadVersion);
-  Ack ack;
-  EXPECT_EQ(decode(f, ack), Status::kUnsupported);
+  expect_length_version_and_type_checked<PathEvent, Ack>(f);
   EXPECT_STREQ(message_name(MsgType::kPathEvent), "PathEvent");
   // Random payloads under its identifier: refused or decoded to what encodes back to the same bytes.
   std::mt19937 rng(6);
