@@ -3,7 +3,7 @@
 //   muitare-agent --bus socketcan:vcan0|bus:NAME --node N [--session S] [--drive can|none]
 //                 [--auto-start] [--watchdog-ms MS] [--bandwidth BYTES_PER_S] [--duration-s S]
 //                 [--stats-s S] [--lidar vlp16:[ADDR:]PORT|none] [--lidar-mount inverted|upright]
-//                 [--lidar-xyz X,Y,Z] [--keyframe-cm CM] [--safety on|off]
+//                 [--lidar-xyz X,Y,Z] [--keyframe-cm CM] [--safety on|off] [--can-filter on|off]
 //
 // The server link and (with --drive can) the drive controller node share the bus: velocity commands
 // go to node 0x40+N, its WheelOdometry and Attitude (the drive board's IMU) are fused into the 3D
@@ -13,6 +13,11 @@
 // mount is the simulator's: upside down (its lidar turns counter-clockwise), 0.45 m above the base.
 // --safety on turns on the core's safety layer (firmware/core/safety: obstacle stop, stall back-off, detour,
 // blocked-path report; off by default as in the simulation runs, docs/firmware.md).
+// --can-filter on (the default) gives the bus port acceptance filters for the only frames the agent acts
+// on: from the server to this node or to all, and from this agent's drive to it. On SocketCAN the kernel
+// then drops the other agents' keyframe streams and drives before they reach the process (no wake-up, no
+// read per frame: in the QEMU VM that was most of an agent's CPU, docs/hil.md "Session 8"); the core
+// ignored those frames anyway (LinkCounters::frames_rx_ignored). off: every frame, as before.
 // Runs until SIGINT/SIGTERM or --duration-s; prints a counter line to stderr every --stats-s.
 #include <csignal>
 #include <cstdio>
@@ -20,6 +25,7 @@
 #include <cstring>
 #include <ctime>
 #include <poll.h>
+#include <sys/resource.h>
 #include <string>
 #include <unistd.h>
 
@@ -57,6 +63,8 @@ struct MonotonicClock : Clock {
 constexpr float kDefaultLidarHeightM = 0.45f;
 // Chunks handed to the core per loop turn at most, so CAN keeps its turn during a packet flood.
 constexpr int kMaxChunksPerTurn = 8;
+// The loop sleeps until the agent's next task is due (at most a link period, 2 ms by default), never longer.
+constexpr TimeUs kMaxSleepUs = 5000;
 
 int usage(const char* why) {
   std::fprintf(stderr,
@@ -65,7 +73,7 @@ int usage(const char* why) {
                "                     [--auto-start] [--watchdog-ms MS] [--bandwidth B_PER_S] [--duration-s S]\n"
                "                     [--stats-s S] [--lidar vlp16:[ADDR:]PORT|none]\n"
                "                     [--lidar-mount inverted|upright] [--lidar-xyz X,Y,Z] [--keyframe-cm CM]\n"
-               "                     [--safety on|off]\n",
+               "                     [--safety on|off] [--can-filter on|off]\n",
                why);
   return 2;
 }
@@ -100,7 +108,7 @@ int main(int argc, char** argv) {
   std::string bus;
   unsigned long node = 0, session = 0, watchdog_ms = 1000, bandwidth = 20000, duration_s = 0, stats_s = 5;
   unsigned long keyframe_cm = 0;  // 0: the firmware's default keyframe spacing
-  bool auto_start = false, can_drive = true, safety = false;
+  bool auto_start = false, can_drive = true, safety = false, can_filter = true;
   std::string lidar_endpoint;  // empty: no lidar
   sensor::Vlp16ScanAssembler::Config lidar_cfg;
   lidar_cfg.mount = sensor::vlp16::Mount::kInverted;
@@ -160,6 +168,10 @@ int main(int argc, char** argv) {
       safety = std::string(v) == "on";
       if (!safety && std::string(v) != "off") return usage("--safety takes on or off");
       ++i;
+    } else if (a == "--can-filter" && v != nullptr) {
+      can_filter = std::string(v) == "on";
+      if (!can_filter && std::string(v) != "off") return usage("--can-filter takes on or off");
+      ++i;
     } else if (a == "--keyframe-cm") {
       if (!need(1000, keyframe_cm) || keyframe_cm < 10) return usage("--keyframe-cm takes 10..1000 (centimetres)");
     } else {
@@ -169,8 +181,17 @@ int main(int argc, char** argv) {
   if (bus.empty() || node == 0) return usage("--bus and --node are required");
   if (session == 0) session = (static_cast<unsigned long>(bus::monotonic_now_us()) ^ static_cast<unsigned long>(getpid())) % 0xFFFF + 1;
 
+  bus::PortOptions port_options;
+  if (can_filter) {
+    // Matched on the identifier's destination and source bytes (shared/protocol/ids.hpp), extended frames only.
+    const canid_t kDstSrc = 0xFFFFu | CAN_EFF_FLAG;
+    const canid_t me = static_cast<canid_t>(node) << 8;
+    port_options.add_filter(CAN_EFF_FLAG | me | protocol::kServerNode, kDstSrc);
+    port_options.add_filter(CAN_EFF_FLAG | static_cast<canid_t>(protocol::kBroadcast) << 8 | protocol::kServerNode, kDstSrc);
+    port_options.add_filter(CAN_EFF_FLAG | me | protocol::drive_node_of(static_cast<uint8_t>(node)), kDstSrc);
+  }
   bus::ErrorText err;
-  std::unique_ptr<bus::PollablePort> port = bus::open_os_port(bus, bus::PortOptions{}, &err);
+  std::unique_ptr<bus::PollablePort> port = bus::open_os_port(bus, port_options, &err);
   if (!port) {
     std::fprintf(stderr, "muitare-agent: cannot open %s: %s\n", bus.c_str(), err.c_str());
     return 1;
@@ -209,8 +230,9 @@ int main(int argc, char** argv) {
   }
   std::signal(SIGINT, on_signal);
   std::signal(SIGTERM, on_signal);
-  std::fprintf(stderr, "muitare-agent: node %lu session %lu on %s, drive %s, safety %s, lidar %s%s%s\n", node, session,
-               bus.c_str(), can_drive ? "can" : "none", safety ? "on" : "off", lidar != nullptr ? "vlp16:" : "none",
+  std::fprintf(stderr, "muitare-agent: node %lu session %lu on %s (%s), drive %s, safety %s, lidar %s%s%s\n", node,
+               session, bus.c_str(), can_filter ? "filtered: server and own drive" : "every frame",
+               can_drive ? "can" : "none", safety ? "on" : "off", lidar != nullptr ? "vlp16:" : "none",
                lidar != nullptr ? lidar_endpoint.c_str() : "",
                lidar == nullptr ? "" : lidar_cfg.mount == sensor::vlp16::Mount::kInverted ? " (inverted)" : " (upright)");
 
@@ -239,6 +261,35 @@ int main(int argc, char** argv) {
                    c.follower.paths_rejected_malformed + c.follower.paths_rejected_stale +
                        c.follower.paths_rejected_session + c.follower.paths_rejected_not_running,
                    c.keyframe.sent, c.keyframe.made, c.follower.watchdog_stops, ctl.p99_ticks(), ctl.max_ticks);
+      // Where the process's time goes (docs/hil.md, "Session 8"): each task's and the lidar ingest's summed
+      // wall time (their TickSource is CLOCK_MONOTONIC, so preemption counts in), p99, max and periods
+      // skipped, against the process's CPU time (getrusage) since start; the rest is the loop (poll, the
+      // lidar socket and packet decoding, the bus port).
+      {
+        const auto ms = [](uint64_t ticks) { return static_cast<double>(ticks) * 1e-6; };
+        const auto us = [](uint32_t ticks) { return static_cast<double>(ticks) * 1e-3; };
+        char line[512];
+        int used = std::snprintf(line, sizeof line, "muitare-agent: timing");
+        const struct {
+          const char* name;
+          const TaskStats& s;
+        } parts[] = {{"link", agent->task_stats(TaskId::kLink)},
+                     {"control", agent->task_stats(TaskId::kControl)},
+                     {"keyframe", agent->task_stats(TaskId::kKeyframe)},
+                     {"safety", agent->task_stats(TaskId::kSafety)},
+                     {"ingest", agent->ingest_stats()}};
+        for (const auto& part : parts)
+          used += std::snprintf(line + used, sizeof line - static_cast<size_t>(used),
+                                " %s=%u/%.0fms/p99=%.0fus/max=%.0fus/late=%u", part.name, part.s.count,
+                                ms(part.s.total_ticks), us(part.s.p99_ticks()), us(part.s.max_ticks), part.s.late);
+        rusage ru{};
+        getrusage(RUSAGE_SELF, &ru);
+        const double cpu_s = static_cast<double>(ru.ru_utime.tv_sec + ru.ru_stime.tv_sec) +
+                             static_cast<double>(ru.ru_utime.tv_usec + ru.ru_stime.tv_usec) * 1e-6;
+        std::fprintf(stderr, "%s cpu=%.2fs (user %.2f) wall=%.1fs\n", line, cpu_s,
+                     static_cast<double>(ru.ru_utime.tv_sec) + static_cast<double>(ru.ru_utime.tv_usec) * 1e-6,
+                     static_cast<double>(now - start) * 1e-6);
+      }
       if (can_drive) {
         const DriveOdometryCounters& o = split.odometry().counters();
         const Pose2f p = split.odometry().planar();
@@ -264,9 +315,16 @@ int main(int argc, char** argv) {
                      l.scans, l.points);
       }
     }
-    // Wake for CAN frames or lidar datagrams, at the latest after 1 ms (the link task period is 2 ms).
-    pollfd fds[2] = {{port->poll_fd(), POLLIN, 0}, {lidar != nullptr ? lidar->poll_fd() : -1, POLLIN, 0}};
-    (void)::poll(fds, 2, 1);
+    // Sleep until the next task is due or a lidar datagram comes. Not on the CAN socket: only the link task
+    // reads it, on its period, so a frame waking the loop earlier made it spin until then (up to the 2 ms
+    // link period per frame; measured in the VM, docs/hil.md "Session 8"). Frames wait in the socket's queue.
+    const TimeUs due = agent->next_due();
+    const TimeUs after = bus::monotonic_now_us();
+    TimeUs wait_us = due > after ? due - after : 0;
+    if (wait_us > kMaxSleepUs) wait_us = kMaxSleepUs;
+    const timespec sleep{0, static_cast<long>(wait_us) * 1000L};
+    pollfd fds[1] = {{lidar != nullptr ? lidar->poll_fd() : -1, POLLIN, 0}};
+    (void)::ppoll(fds, 1, &sleep, nullptr);
   }
   drive_can.command(0.0f, 0.0f);  // leave the robot stopped
   if (lidar != nullptr) lidar->~Vlp16UdpSource();

@@ -256,6 +256,57 @@ TEST_F(HilProcesses, AgentSafetySwitchIsCheckedAndTakesEffect) {
   stop_cleanly(*bus, "bus");
 }
 
+// The agent's bus port filters what it reads (--can-filter, on by default: frames from the server to it or to
+// all, and from its own drive). A flood from a stranger reaches the agent that reads every frame
+// (--can-filter off) and not the filtered one; both stay registered and exit cleanly.
+TEST_F(HilProcesses, AgentCanFilterIsCheckedAndKeepsStrangersOut) {
+  std::string err;
+  EXPECT_EQ(run({tool("muitare-agent"), "--bus", "bus:x", "--node", "1", "--can-filter", "maybe"}, "agent-usage-filter",
+                nullptr, &err), 2);
+  EXPECT_NE(err.find("--can-filter takes on or off"), std::string::npos) << err;
+  auto bus = start_bus("bus");
+  auto filtered = start_agent(1, "a1", {"--stats-s", "1"});
+  auto everything = start_agent(2, "a2", {"--stats-s", "1", "--can-filter", "off"});
+  auto server = start_server("filter");
+  ASSERT_TRUE(wait_text(*server, "agent 1 joined", 5000)) << server->err() << filtered->err();
+  ASSERT_TRUE(wait_text(*server, "agent 2 joined", 5000)) << server->err() << everything->err();
+  EXPECT_NE(filtered->err().find("(filtered: server and own drive)"), std::string::npos) << filtered->err();
+  EXPECT_NE(everything->err().find("(every frame)"), std::string::npos) << everything->err();
+  bus::ErrorText e;
+  auto port = bus::UserspaceBusPort::open(bus_.c_str(), {}, &e);
+  ASSERT_TRUE(port) << e.c_str();
+  // 4,000 frames from node 0x7E to agent 1, agent 2 and everyone (what the filter must tell apart from the
+  // server's frames is the source).
+  std::mt19937 rng(9);
+  int sent = 0;
+  const uint8_t dsts[] = {1, 2, protocol::kBroadcast};
+  for (int i = 0; i < 4000; ++i) {
+    can::Frame f{};
+    f.can_id = protocol::make_id(protocol::Priority::kLowest, 0, protocol::MsgType::kControlCommand, dsts[i % 3], 0x7E) |
+               CAN_EFF_FLAG;
+    f.len = 8;
+    for (uint8_t k = 0; k < f.len; ++k) f.data[k] = static_cast<uint8_t>(rng());
+    if (port->send(f, bus::monotonic_now_us() + 2000) == can::SendResult::kSent) ++sent;
+    if (i % 500 == 499) std::this_thread::sleep_for(std::chrono::milliseconds(20));  // within the bus's queues
+  }
+  EXPECT_GT(sent, 3500);
+  std::this_thread::sleep_for(std::chrono::milliseconds(2500));  // two more stats lines
+  // The core's received-frame count (rx= of the last stats line).
+  const auto last_rx = [](const std::string& text) {
+    const size_t at = text.rfind(" rx=");
+    return at == std::string::npos ? -1L : std::strtol(text.c_str() + at + 4, nullptr, 10);
+  };
+  const long rx_filtered = last_rx(filtered->err()), rx_all = last_rx(everything->err());
+  EXPECT_GE(rx_filtered, 1) << "the server's frames still arrive: " << filtered->err();
+  EXPECT_LT(rx_filtered, 1000) << filtered->err();
+  EXPECT_GT(rx_all, sent / 2) << everything->err();  // the userspace bus may drop for a slow reader (counted there)
+  stop_cleanly(*filtered, "filtered agent");
+  stop_cleanly(*everything, "unfiltered agent");
+  stop_cleanly(*server, "server");
+  EXPECT_EQ(summary("filter")["agents"], 2);
+  stop_cleanly(*bus, "bus");
+}
+
 TEST_F(HilProcesses, UnwritableReportFolderIsAnError) {
   auto bus = start_bus("bus");
   std::string err;

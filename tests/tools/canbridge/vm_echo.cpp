@@ -19,7 +19,11 @@ int main(int argc, char** argv) {
   int idle_s = 120;
   if (argc >= 4 && std::strcmp(argv[2], "--idle-s") == 0) idle_s = std::atoi(argv[3]);
   bus::ErrorText e;
-  auto port = bus::open_os_port(std::string("socketcan:") + argv[1], bus::PortOptions{}, &e);
+  // Only the 0x100 block reaches this process (a kernel filter): in the HIL run (tools/vcan-vm/hil) the echo
+  // shares vcan0 with the agents and would otherwise wake for every frame of the run.
+  bus::PortOptions options;
+  options.add_filter(0x100u | CAN_EFF_FLAG, 0x1FFFFF00u | CAN_EFF_FLAG);
+  auto port = bus::open_os_port(std::string("socketcan:") + argv[1], options, &e);
   if (port == nullptr) {
     std::fprintf(stderr, "canbridge-vm-echo: %s\n", e.c_str());
     return 2;
