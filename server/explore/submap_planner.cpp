@@ -29,6 +29,9 @@ constexpr float kFarAnchorArrivalM = 3.0f;
 constexpr float kTeammateBelowPoseM = 0.6f;
 // A keep-out disc holds the ground nodes this far below / above its centre (one floor, not the next).
 constexpr float kKeepOutBandM = 1.0f;
+// A way round a teammate is judged against its disc this much smaller: the chord of a diagonal graph step
+// between two nodes on the rim dips 7 cm into a 1 m disc (keep_out.hpp, segment_enters).
+constexpr float kWayInsetM = 0.1f;
 // A blocked stretch is taken from the agent's last path only if the agent is this close to that path.
 constexpr float kBlockedNearPathM = 3.0f;
 // At most this many blocked stretches are kept per agent (the oldest go first).
@@ -672,7 +675,7 @@ PlanResult SubmapPlanner::plan(double now_s, std::span<const AgentId> agent_ids,
           const std::vector<int> way = s0 >= 0 && t0 >= 0 ? astar(nav.graph, s0, t0) : std::vector<int>{};
           bool clear = !way.empty();
           for (size_t w = 1; w < way.size() && clear; ++w)
-            clear = !segment_enters(disc, nav.graph.pos[way[w - 1]], nav.graph.pos[way[w]]);
+            clear = !segment_enters(disc, nav.graph.pos[way[w - 1]], nav.graph.pos[way[w]], kWayInsetM);
           if (clear) {
             std::vector<Eigen::Vector3d> spliced(ap.path_M.begin(), ap.path_M.begin() + static_cast<long>(k));
             for (size_t w = 1; w + 1 < way.size(); ++w) spliced.push_back(nav.graph.pos[way[w]].cast<double>());

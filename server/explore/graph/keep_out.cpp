@@ -35,12 +35,14 @@ bool ScopedEdgeCosts::column_range(const NavGraph& nav, const KeepOutDisc& disc,
   return true;
 }
 
-bool segment_enters(const KeepOutDisc& disc, const Eigen::Vector3f& a, const Eigen::Vector3f& b) {
+bool segment_enters(const KeepOutDisc& disc, const Eigen::Vector3f& a, const Eigen::Vector3f& b, float inset_m) {
   const Eigen::Vector2f d = (b - a).head<2>();
   const float len2 = d.squaredNorm();
   float t = 0;
   if (len2 > 0) t = std::clamp((disc.centre - a).head<2>().dot(d) / len2, 0.0f, 1.0f);
-  return disc.contains(a + t * (b - a));
+  KeepOutDisc judged = disc;
+  judged.radius_m = std::max(0.0f, disc.radius_m - std::max(0.0f, inset_m));
+  return judged.contains(a + t * (b - a));
 }
 
 }  // namespace muitare::explore

@@ -66,8 +66,13 @@ class ScopedEdgeCosts {
   std::vector<int> inside_;                   // scratch: nodes of the current disc (sorted)
 };
 
-// Whether the segment a-b passes horizontally within the disc (its height band judged at the closest point).
-bool segment_enters(const KeepOutDisc& disc, const Eigen::Vector3f& a, const Eigen::Vector3f& b);
+// Whether the segment a-b passes horizontally within the disc (its height band judged at the closest point),
+// the disc's radius taken inset_m smaller. A way of graph nodes that the disc's costs let through has every
+// node outside (or exactly on) the rim, and a step between two such nodes may still dip into it by its chord's
+// sagitta (3-7 cm for a 0.5 m grid's straight / diagonal steps at a 1 m radius), or by a float rounding at the
+// rim; judging that way with inset_m = 0 refuses the way the costs chose (session 8, loop/3 mtare: the way
+// round a parked teammate, 1.00 m beside it, refused at every plan, so the agent waited for good).
+bool segment_enters(const KeepOutDisc& disc, const Eigen::Vector3f& a, const Eigen::Vector3f& b, float inset_m = 0.0f);
 
 template <class Visit>
 void ScopedEdgeCosts::for_nodes_in_columns(const NavGraph& nav, int cx0, int cx1, int cy0, int cy1, Visit visit) {

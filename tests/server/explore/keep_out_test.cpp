@@ -207,6 +207,30 @@ TEST(KeepOut, SegmentEntersDisc) {
   EXPECT_TRUE(segment_enters(d, Eigen::Vector3f(0.2f, 0, 0), Eigen::Vector3f(0.2f, 0, 0)));
 }
 
+// Session 8, loop/3 mtare oracle with the firmware safety layer on: the way round a parked teammate at
+// (-36.25, 19.75) that the disc's costs let through stepped from (-35.25, 20.25) to (-35.25, 19.75), a node
+// exactly on the 1 m rim; judged with the full radius that step "entered" the disc, the way was refused at
+// every plan and the agent held short of the teammate for good. Judged with the planner's inset (0.1 m,
+// more than a grid step's chord dips in), a way along the rim passes and one through the disc still does not.
+TEST(KeepOut, SegmentEntersDiscWithAnInsetLetsTheRimThroughNotTheInside) {
+  const KeepOutDisc mate{Eigen::Vector3f(-36.25f, 19.75f, 0), 1.0f, 1.0f, 1.0f};
+  const Eigen::Vector3f a(-35.25f, 20.25f, 0), b(-35.25f, 19.75f, 0);
+  EXPECT_TRUE(segment_enters(mate, a, b)) << "the rim node counts as inside at the full radius";
+  EXPECT_FALSE(segment_enters(mate, a, b, 0.1f));
+  // A diagonal step between two nodes just outside the rim: its chord dips 7 cm in.
+  const KeepOutDisc d{Eigen::Vector3f(0, 0, 0), 1.0f, 0.5f, 0.5f};
+  const Eigen::Vector3f p(0.95f, 0.354f, 0), q(0.6f, 0.8f, 0);
+  ASSERT_GT(p.head<2>().norm(), 1.0f);
+  ASSERT_GE(q.head<2>().norm(), 1.0f);
+  EXPECT_TRUE(segment_enters(d, p, q));
+  EXPECT_FALSE(segment_enters(d, p, q, 0.1f));
+  // Through the disc stays through; a negative inset is none; an inset beyond the radius leaves the centre.
+  EXPECT_TRUE(segment_enters(d, Eigen::Vector3f(-5, 0.5f, 0), Eigen::Vector3f(5, 0.5f, 0), 0.1f));
+  EXPECT_TRUE(segment_enters(d, a - mate.centre, b - mate.centre, -1.0f));
+  EXPECT_TRUE(segment_enters(d, Eigen::Vector3f(-5, 0, 0), Eigen::Vector3f(5, 0, 0), 5.0f));
+  EXPECT_FALSE(segment_enters(d, Eigen::Vector3f(-5, 0.01f, 0), Eigen::Vector3f(5, 0.01f, 0), 5.0f));
+}
+
 
 // --- The planner --------------------------------------------------------------------------------------
 
