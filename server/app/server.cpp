@@ -334,6 +334,21 @@ double Server::verification_distance_m() const {
   return d;
 }
 
+MergeCandidateCounts Server::merge_candidate_counts() const {
+  MergeCandidateCounts counts;
+  if (!merge_) return counts;
+  for (const auto& c : merge_->candidates()) {
+    ++counts.detected;
+    if (c.state == merge::CandidateState::kMerged)
+      ++counts.merged;
+    else if (c.state == merge::CandidateState::kRejected)
+      ++counts.rejected[merge::to_string(c.reason)];
+    else
+      ++counts.open;
+  }
+  return counts;
+}
+
 std::vector<Server::MapPoint> Server::largest_submap_points(double voxel_m) const {
   std::vector<MapPoint> out;
   const auto submaps = current_submaps();

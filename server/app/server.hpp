@@ -18,6 +18,7 @@
 #include "server/link/server_link.hpp"
 #include "server/mapping/keyframe_store.hpp"
 #include "server/merge/merge_engine.hpp"
+#include "server/report/merge_candidates.hpp"
 
 namespace muitare::server {
 
@@ -88,6 +89,8 @@ class Server {
   const ServerLink& link() const { return *link_; }
   const KeyframeStore& keyframes() const { return store_; }
   double verification_distance_m() const;
+  // What became of the candidate connections so far (all zero in oracle-merge mode).
+  MergeCandidateCounts merge_candidate_counts() const;
   // Every stored keyframe's points in the frame of the largest sub-map (the one with most segments),
   // with the segment each came from; segments outside that sub-map are left out.
   struct MapPoint {

@@ -174,6 +174,7 @@ RunReport build_process_report(const Server& server, const AgentWatch& watch, co
                {"agent_events", {{"joined", w.joined}, {"restarted", w.rebooted}, {"lost", w.lost}, {"returned", w.returned}}},
                {"bus_events", info.bus_events.is_null() ? nlohmann::json::object() : info.bus_events},
                {"merge_ms", to_json(summarize(server.stats().merge_ms))},
+               {"merge_candidates", to_json(server.merge_candidate_counts())},
                {"server_loop", info.server_loop.is_null() ? nlohmann::json::object() : info.server_loop}};
   return rep;
 }

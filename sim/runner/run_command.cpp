@@ -139,6 +139,7 @@ int run_command(int argc, char** argv) {
     std::printf("  explored %.0f of %.0f m3 (%.1f%%), %zu merges (%d wrong)\n", *r.explored_volume_m3,
                 *r.explorable_volume_m3, 100.0 * *r.explored_volume_m3 / std::max(1e-9, *r.explorable_volume_m3),
                 r.merges.size(), r.wrong_merges);
+  if (!o.oracle_merge) std::printf("  merge %s\n", server::describe(out.merge_candidates).c_str());
   if (r.extra.contains("problems"))
     for (const auto& p : r.extra["problems"]) std::printf("  %s\n", p.get<std::string>().c_str());
   std::printf("  report: %s/summary.json\n", out.dir.c_str());

@@ -664,6 +664,8 @@ struct SimRun::Impl {
                              {"reaches_explorable", robots[static_cast<size_t>(i)].reaches_explorable}});
     }
     rep.extra["robots"] = robots_json;
+    out.merge_candidates = server->merge_candidate_counts();
+    rep.extra["merge_candidates"] = server::to_json(out.merge_candidates);
     // Robot-robot contacts summed over robots: one contact between two robots counts for each of them.
     rep.extra["robot_contacts"] = {{"onsets", robot_contact_onsets}, {"seconds", robot_contact_s}};
     rep.extra["firmware_safety"] = options.firmware_safety;  // the agents' safety layer (--safety on)

@@ -11,6 +11,7 @@
 #include <string>
 #include <vector>
 
+#include "server/report/merge_candidates.hpp"
 #include "server/report/run_report.hpp"
 #include "sim/runner/run_options.hpp"
 
@@ -20,6 +21,7 @@ struct RunOutcome {
   server::RunReport report;
   std::string dir;                    // the report folder
   std::vector<std::string> problems;  // what could not be written
+  server::MergeCandidateCounts merge_candidates;  // also in report.extra["merge_candidates"]
 };
 
 class SimRun {

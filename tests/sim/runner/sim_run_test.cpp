@@ -131,6 +131,16 @@ TEST(SimRun, MergesAreJudgedAtTheOverlapAndAtTheStart) {
     EXPECT_TRUE(m["trans_err_start_m"].is_number());
     EXPECT_TRUE(m["rot_err_start_deg"].is_number());
   }
+  // What became of the candidates: every one is merged, open or rejected for a named reason.
+  const auto& cands = j["extra"]["merge_candidates"];
+  uint64_t rejected = 0;
+  for (const auto& [reason, n] : cands["rejected"].items()) {
+    EXPECT_NE(reason, "none");
+    rejected += n.get<uint64_t>();
+  }
+  EXPECT_EQ(cands["merged"].get<uint64_t>(), out.report.merges.size());
+  EXPECT_EQ(cands["detected"].get<uint64_t>(), cands["merged"].get<uint64_t>() + cands["open"].get<uint64_t>() + rejected);
+  EXPECT_EQ(out.merge_candidates.detected, cands["detected"].get<uint64_t>());
 }
 
 // Faults on the bus and a firmware reboot: the run goes on, what was injected is counted.
