@@ -29,8 +29,9 @@ constexpr float kFarAnchorArrivalM = 3.0f;
 constexpr float kTeammateBelowPoseM = 0.6f;
 // A keep-out disc holds the ground nodes this far below / above its centre (one floor, not the next).
 constexpr float kKeepOutBandM = 1.0f;
-// A way round a teammate is judged against its disc this much smaller: the chord of a diagonal graph step
-// between two nodes on the rim dips 7 cm into a 1 m disc (keep_out.hpp, segment_enters).
+// A way round a teammate is judged against its disc this much smaller: a way along the rim (nodes at exactly
+// the radius, chords of diagonal steps dipping 7 cm into a 1 m disc) keeps the bodies 0.3-0.4 m apart and
+// counts as round it (keep_out.hpp, segment_enters).
 constexpr float kWayInsetM = 0.1f;
 // A blocked stretch is taken from the agent's last path only if the agent is this close to that path.
 constexpr float kBlockedNearPathM = 3.0f;

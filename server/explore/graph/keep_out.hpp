@@ -67,11 +67,11 @@ class ScopedEdgeCosts {
 };
 
 // Whether the segment a-b passes horizontally within the disc (its height band judged at the closest point),
-// the disc's radius taken inset_m smaller. A way of graph nodes that the disc's costs let through has every
-// node outside (or exactly on) the rim, and a step between two such nodes may still dip into it by its chord's
-// sagitta (3-7 cm for a 0.5 m grid's straight / diagonal steps at a 1 m radius), or by a float rounding at the
-// rim; judging that way with inset_m = 0 refuses the way the costs chose (session 8, loop/3 mtare: the way
-// round a parked teammate, 1.00 m beside it, refused at every plan, so the agent waited for good).
+// the disc's radius taken inset_m smaller. On a 0.5 m grid the nodes nearest a disc's edge lie on its rim
+// (contains() counts the rim as inside) and a step between two nodes just outside dips in by its chord's
+// sagitta (3-7 cm at a 1 m radius): a way that keeps the rim's distance is "through" at inset_m = 0 (session 8,
+// loop/3 mtare: the only way past a parked teammate ran 1.00 m beside it, was refused at every plan, and the
+// agent waited for good). The planner judges its ways round a teammate with an inset of 0.1 m.
 bool segment_enters(const KeepOutDisc& disc, const Eigen::Vector3f& a, const Eigen::Vector3f& b, float inset_m = 0.0f);
 
 template <class Visit>

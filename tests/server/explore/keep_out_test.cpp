@@ -207,11 +207,11 @@ TEST(KeepOut, SegmentEntersDisc) {
   EXPECT_TRUE(segment_enters(d, Eigen::Vector3f(0.2f, 0, 0), Eigen::Vector3f(0.2f, 0, 0)));
 }
 
-// Session 8, loop/3 mtare oracle with the firmware safety layer on: the way round a parked teammate at
-// (-36.25, 19.75) that the disc's costs let through stepped from (-35.25, 20.25) to (-35.25, 19.75), a node
-// exactly on the 1 m rim; judged with the full radius that step "entered" the disc, the way was refused at
-// every plan and the agent held short of the teammate for good. Judged with the planner's inset (0.1 m,
-// more than a grid step's chord dips in), a way along the rim passes and one through the disc still does not.
+// Session 8, loop/3 mtare oracle with the firmware safety layer on: the only way past a parked teammate at
+// (-36.25, 19.75) stepped from (-35.25, 20.25) to (-35.25, 19.75), a node exactly on the 1 m rim; judged with
+// the full radius that step "entered" the disc, the way was refused at every plan and the agent held short of
+// the teammate for good. Judged with the planner's inset (0.1 m, more than a grid step's chord dips in), a way
+// along the rim passes and one through the disc still does not.
 TEST(KeepOut, SegmentEntersDiscWithAnInsetLetsTheRimThroughNotTheInside) {
   const KeepOutDisc mate{Eigen::Vector3f(-36.25f, 19.75f, 0), 1.0f, 1.0f, 1.0f};
   const Eigen::Vector3f a(-35.25f, 20.25f, 0), b(-35.25f, 19.75f, 0);
