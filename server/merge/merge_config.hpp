@@ -6,6 +6,7 @@
 
 #include "server/merge/contradiction_sprt.hpp"
 #include "server/merge/free_space_check.hpp"
+#include "server/merge/overlap_refinement.hpp"
 #include "server/merge/scan_context.hpp"
 #include "server/registration/icp.hpp"
 
@@ -178,6 +179,12 @@ struct MergeConfig {
   double rejected_match_translation_m = 3.0;
   double rejected_match_rotation_rad = 0.3;
   int rejection_override_length = 10;
+
+  // --- Refinement after the merge (overlap_refinement.hpp): merged connections keep collecting pairs and
+  // are re-aligned over the accumulated overlap. Its min_inlier_ratio, min_horizontal_observability and
+  // max_point_range_m are ignored here: the engine uses icp_min_inlier_ratio, min_horizontal_observability
+  // and icp_max_point_range_m above (one gate for the merge and its refinements).
+  OverlapRefinementConfig refinement;
 
   // --- Sub-map consistency: a merged edge that closes a cycle must agree with the sub-map's transforms.
   double cycle_translation_tolerance_m = 0.5;

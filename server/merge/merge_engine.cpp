@@ -9,6 +9,7 @@
 #include <set>
 
 #include "server/merge/inner_connection.hpp"
+#include "server/merge/overlap_refinement.hpp"
 #include "server/merge/ring_key_index.hpp"
 #include "server/merge/sequence_matching.hpp"
 #include "server/merge/submap_graph.hpp"
@@ -71,6 +72,7 @@ const char* to_string(MergeEvent::Kind k) {
     case MergeEvent::Kind::kMerged: return "merged";
     case MergeEvent::Kind::kRejected: return "rejected";
     case MergeEvent::Kind::kAgentReleased: return "agent-released";
+    case MergeEvent::Kind::kRefined: return "refined";
   }
   return "unknown";
 }
@@ -114,8 +116,20 @@ struct Candidate {
   registration::IcpResult icp;     // the latest ICP of this connection
   FreeSpaceResult free_space;      // the latest free-space check of T (mui-tare)
   bool absorbed = false;           // rejected for lack of evidence, its pairs taken over by a later candidate
+  // After the merge (overlap_refinement.hpp): pairs keep being added, T is re-aligned over them.
+  Eigen::Isometry3d T_at_merge = Eigen::Isometry3d::Identity();
+  int refined_L = 0;    // overlap_size() when last aligned (at the merge, then at each refinement attempt)
+  // Keyframe pairs (index in a, index in b) that T puts within refinement.colocated_radius_m of each
+  // other: the overlap by position (the descriptor pairs are only the part Scan Context recognised).
+  std::vector<std::pair<size_t, size_t>> colocated;
+  std::set<size_t> colocated_b;  // b's keyframes already in `colocated` (one partner each)
+  int refinements = 0;  // accepted refinements
+  int refinement_attempts = 0;
+  RefinementVerdict last_refinement = RefinementVerdict::kAccepted;
+  double last_refinement_change_m = 0, last_refinement_change_deg = 0;
 
   int L() const { return static_cast<int>(pairs.size()); }
+  int overlap_size() const { return static_cast<int>(pairs.size() + colocated.size()); }
   bool live() const { return state != CandidateState::kMerged && state != CandidateState::kRejected; }
   bool involves(SegmentId s) const { return a == s || b == s; }
 };
@@ -232,7 +246,14 @@ struct MergeEngine::Impl {
   void process_new_keyframe(SegmentId s, size_t i) {
     std::set<SegmentId> busy_pairs;
     for (auto& c : candidates) {
-      if (!c.live() || !c.involves(s)) continue;
+      if (!c.involves(s)) continue;
+      if (c.state == CandidateState::kMerged && cfg.refinement.enabled) {
+        // More of the merged overlap, for its refinement (the pair is never re-detected).
+        try_extend(c, s, i);
+        add_colocated(c, s, i);
+        continue;
+      }
+      if (!c.live()) continue;
       busy_pairs.insert(c.a == s ? c.b : c.a);
       try_extend(c, s, i);
     }
@@ -572,16 +593,23 @@ struct MergeEngine::Impl {
         }
       }
     }
-    std::vector<registration::IcpStage> stages = {{2.0 * cfg.icp_voxel_m, 3.0 * cfg.icp.max_correspondence_m},
-                                                  {cfg.icp_voxel_m, cfg.icp.max_correspondence_m}};
-    if (final && cfg.merge_icp_final_voxel_m > 0 && cfg.merge_icp_final_voxel_m < cfg.icp_voxel_m) {
-      stages.push_back({cfg.merge_icp_final_voxel_m, 0.5 * cfg.icp.max_correspondence_m});
-    }
-    const auto r = registration::align_coarse_to_fine(src, tgt, c.T_Aa_Ab, stages, cfg.icp);
+    const auto r = registration::align_coarse_to_fine(src, tgt, c.T_Aa_Ab, final ? merge_icp_stages() : detection_icp_stages(), cfg.icp);
     c.icp = r;
     if (!r.converged || r.inlier_ratio < cfg.icp_min_inlier_ratio) return false;
     c.T_Aa_Ab = r.T_target_source;
     return true;
+  }
+
+  std::vector<registration::IcpStage> detection_icp_stages() const {
+    return {{2.0 * cfg.icp_voxel_m, 3.0 * cfg.icp.max_correspondence_m}, {cfg.icp_voxel_m, cfg.icp.max_correspondence_m}};
+  }
+  // The merge's schedule: the detection's, then a finer last stage with half the correspondence distance.
+  std::vector<registration::IcpStage> merge_icp_stages() const {
+    auto stages = detection_icp_stages();
+    if (cfg.merge_icp_final_voxel_m > 0 && cfg.merge_icp_final_voxel_m < cfg.icp_voxel_m) {
+      stages.push_back({cfg.merge_icp_final_voxel_m, 0.5 * cfg.icp.max_correspondence_m});
+    }
+    return stages;
   }
 
   // --- state machine ---------------------------------------------------------------------------------
@@ -605,6 +633,7 @@ struct MergeEngine::Impl {
       if (c.live()) step(c);
       if (c.verifier != 0) c.verify_time_s = now_s - c.verify_start_s;
     }
+    refine_merged();
     rebuild_requests();
   }
 
@@ -942,6 +971,13 @@ struct MergeEngine::Impl {
       }
     }
     const bool redundant = graph.same_submap(c.a, c.b);
+    c.T_at_merge = c.T_Aa_Ab;
+    if (cfg.refinement.enabled) {
+      for (size_t k = 0; k < store.segment(c.b)->keyframes.size(); ++k) add_colocated(c, c.b, k);
+    }
+    // What the merge's ICP aligned: the descriptor pairs. The co-located keyframes already there count as
+    // growth, so the first refinement can run at the next update.
+    c.refined_L = c.L();
     graph.add_edge(GraphEdge{c.a, c.b, c.T_Aa_Ab});
     merged_pairs.insert({std::min(c.a, c.b), std::max(c.a, c.b)});
     c.state = CandidateState::kMerged;
@@ -949,6 +985,75 @@ struct MergeEngine::Impl {
     emit(MergeEvent::Kind::kMerged, c, c.verifier);
     release(c);
     if (!redundant) rebuild_submaps();
+  }
+
+  // The keyframe of `other` nearest to p (in other's frame) within the co-location radius, if any.
+  std::optional<size_t> colocated_partner(SegmentId other, const Eigen::Vector3d& p) const {
+    const Segment& os = *store.segment(other);
+    const size_t j = nearest_keyframe(os, p);
+    if (j >= os.keyframes.size() || (os.keyframes[j].position_A() - p).norm() > cfg.refinement.colocated_radius_m) return std::nullopt;
+    return j;
+  }
+  // Keyframe i of segment s, placed by the merged T: a new co-located pair when it lands near the other side.
+  void add_colocated(Candidate& c, SegmentId s, size_t i) {
+    if (s == c.b) {
+      if (c.colocated_b.count(i)) return;
+      if (const auto j = colocated_partner(c.a, c.T_Aa_Ab * kf(s, i).position_A())) {
+        c.colocated.emplace_back(*j, i);
+        c.colocated_b.insert(i);
+      }
+    } else if (s == c.a) {
+      const auto k = colocated_partner(c.b, c.T_Aa_Ab.inverse() * kf(s, i).position_A());
+      if (k && !c.colocated_b.count(*k)) {
+        c.colocated.emplace_back(i, *k);
+        c.colocated_b.insert(*k);
+      }
+    }
+  }
+
+  // Re-aligns merged connections over their accumulated overlap (overlap_refinement.hpp) once it has
+  // grown enough since the last alignment; an accepted correction moves the edge, so the sub-maps follow.
+  void refine_merged() {
+    if (!cfg.refinement.enabled) return;
+    bool moved = false;
+    for (auto& c : candidates) {
+      if (c.state != CandidateState::kMerged) continue;
+      const int n = c.overlap_size();
+      if (n - c.refined_L < cfg.refinement.min_new_pairs || n < cfg.refinement.growth_ratio * c.refined_L) continue;
+      c.refined_L = n;
+      std::vector<OverlapPairInput> in;
+      for (const auto& p : c.pairs) {
+        const auto& ka = kf(c.a, p.query_index);
+        const auto& kb = kf(c.b, p.target_index);
+        in.push_back(OverlapPairInput{&ka.T_A_S, &ka.points_S, &kb.T_A_S, &kb.points_S,
+                                      pair_transform(ka.T_A_S, kb.T_A_S, p.yaw_rad).inverse()});
+      }
+      for (const auto& [ia, ib] : c.colocated) {
+        const auto& ka = kf(c.a, ia);
+        const auto& kb = kf(c.b, ib);
+        // Paired by where T puts them, so they agree with T by construction: the ICP judges them.
+        in.push_back(OverlapPairInput{&ka.T_A_S, &ka.points_S, &kb.T_A_S, &kb.points_S, c.T_Aa_Ab});
+      }
+      OverlapRefinementConfig rc = cfg.refinement;
+      rc.min_inlier_ratio = cfg.icp_min_inlier_ratio;
+      rc.min_horizontal_observability = cfg.min_horizontal_observability;
+      rc.max_point_range_m = cfg.icp_max_point_range_m;
+      const RefinementResult r = refine_overlap(c.T_Aa_Ab, in, rc, merge_icp_stages(), cfg.icp);
+      ++c.refinement_attempts;
+      ++stats.refinement_attempts;
+      c.last_refinement = r.verdict;
+      c.last_refinement_change_m = r.change_m;
+      c.last_refinement_change_deg = r.change_rad * 180.0 / std::numbers::pi;
+      if (!r.accepted()) continue;
+      c.T_Aa_Ab = r.T_Aa_Ab;
+      c.icp = r.icp;
+      ++c.refinements;
+      ++stats.refinements;
+      graph.update_edge(c.a, c.b, c.T_Aa_Ab);
+      moved = true;
+      emit(MergeEvent::Kind::kRefined, c);
+    }
+    if (moved) rebuild_submaps();
   }
 
   void reject(Candidate& c, RejectReason reason) {
@@ -1058,6 +1163,13 @@ std::vector<CandidateView> MergeEngine::candidates() const {
     v.icp_horizontal_observability = horizontal_observability(c.icp.information);
     v.tilt_deg = tilt_rad(c.T_Aa_Ab) * 180.0 / std::numbers::pi;
     v.pair_height_spread_m = height_spread_m(impl_->pair_transforms(c));
+    v.refinements = c.refinements;
+    v.refinement_attempts = c.refinement_attempts;
+    v.last_refinement = c.last_refinement;
+    v.last_refinement_change_m = c.last_refinement_change_m;
+    v.last_refinement_change_deg = c.last_refinement_change_deg;
+    v.colocated_pairs = static_cast<int>(c.colocated.size());
+    v.T_Aa_Ab_at_merge = c.state == CandidateState::kMerged ? c.T_at_merge : c.T_Aa_Ab;
     for (const auto& p : c.pairs) {
       v.pairs.push_back(CandidatePairView{p.query_index, p.target_index, impl_->kf(c.a, p.query_index).position_A(),
                                           impl_->kf(c.b, p.target_index).position_A(), p.distance, p.alternative_distance});

@@ -23,6 +23,7 @@
 #include "server/mapping/keyframe_store.hpp"
 #include "server/mapping/segment_id.hpp"
 #include "server/merge/merge_config.hpp"
+#include "server/merge/overlap_refinement.hpp"
 
 namespace muitare::server::merge {
 
@@ -95,6 +96,7 @@ struct MergeEvent {
     kMerged,
     kRejected,
     kAgentReleased,        // agent handed back to exploration
+    kRefined,              // a merged connection's T re-aligned over its grown overlap (T_Aa_Ab: the new one)
   };
   Kind kind = Kind::kCandidateDetected;
   double time_s = 0;
@@ -145,6 +147,14 @@ struct CandidateView {
   int free_space_observed = 0;              // free-space check (free_space_check.hpp), latest
   int free_space_violations = 0;
   std::vector<CandidatePairView> pairs;     // the overlap's pairs
+  // After the merge: accepted refinements over the grown overlap (T_Aa_Ab is then the latest refined one)
+  // and T as merged (T_Aa_Ab itself for a connection that is not merged).
+  int refinements = 0;
+  int refinement_attempts = 0;
+  RefinementVerdict last_refinement = RefinementVerdict::kAccepted;  // of the latest attempt (if any)
+  double last_refinement_change_m = 0, last_refinement_change_deg = 0;
+  int colocated_pairs = 0;  // keyframe pairs the merged T puts within refinement.colocated_radius_m
+  Eigen::Isometry3d T_Aa_Ab_at_merge = Eigen::Isometry3d::Identity();
 };
 
 struct MergeStats {
@@ -155,6 +165,8 @@ struct MergeStats {
   uint64_t place_matches = 0;  // keyframe pairs below match_distance
   uint64_t sequences_invalid = 0;
   uint64_t candidates = 0, merges = 0, rejections = 0;
+  uint64_t refinement_attempts = 0;
+  uint64_t refinements = 0;  // accepted re-alignments of merged connections (overlap_refinement.hpp)
   uint64_t detections_suppressed = 0;  // sequences not made candidates: a verified rejection of the same connection
 };
 

@@ -40,6 +40,20 @@ void SubmapGraph::add_edge(const GraphEdge& e) {
   }
 }
 
+bool SubmapGraph::update_edge(SegmentId a, SegmentId b, const Eigen::Isometry3d& T_Aa_Ab) {
+  for (auto& e : edges_) {
+    if (e.a == a && e.b == b) {
+      e.T_Aa_Ab = T_Aa_Ab;
+      return true;
+    }
+    if (e.a == b && e.b == a) {
+      e.T_Aa_Ab = T_Aa_Ab.inverse();
+      return true;
+    }
+  }
+  return false;
+}
+
 std::map<SegmentId, Eigen::Isometry3d> SubmapGraph::transforms_from_anchor(SegmentId anchor) const {
   std::map<SegmentId, Eigen::Isometry3d> T_M;
   T_M[anchor] = Eigen::Isometry3d::Identity();

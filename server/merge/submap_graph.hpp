@@ -32,6 +32,9 @@ class SubmapGraph {
   // T_Aa_Ab implied by the current edges, if a and b are in one sub-map.
   std::optional<Eigen::Isometry3d> relative(SegmentId a, SegmentId b) const;
   void add_edge(const GraphEdge& e);  // adds both segments if unknown
+  // Replaces the transform of the edge joining a and b (either direction; T given as b into a). False
+  // when there is no such edge.
+  bool update_edge(SegmentId a, SegmentId b, const Eigen::Isometry3d& T_Aa_Ab);
   SegmentId find(SegmentId s) const;  // union-find root
   std::vector<SubMapMembers> submaps() const;  // ascending by anchor
   const std::vector<GraphEdge>& edges() const { return edges_; }

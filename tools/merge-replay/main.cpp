@@ -81,6 +81,14 @@ int main(int argc, char** argv) {
       if (name == "sequence_height_tolerance_m") field = &cfg.sequence_height_tolerance_m;
       if (name == "verify_waypoint_timeout_s") field = &cfg.verify_waypoint_timeout_s;
       if (name == "verification_handover_after_s") field = &cfg.verification_handover_after_s;
+      double refine_enabled = -1;
+      if (name == "refine_after_merge") field = &refine_enabled;  // 0 or 1
+      if (name == "refine_growth_ratio") field = &cfg.refinement.growth_ratio;
+      if (name == "refine_colocated_radius_m") field = &cfg.refinement.colocated_radius_m;
+      if (name == "refine_max_translation_m") field = &cfg.refinement.max_translation_m;
+      if (name == "refine_max_rotation_rad") field = &cfg.refinement.max_rotation_rad;
+      if (name == "refine_min_new_pairs") ifield = &cfg.refinement.min_new_pairs;
+      if (name == "refine_max_keyframes") ifield = &cfg.refinement.max_keyframes;
       if (name == "merge_icp_max_keyframes") ifield = &cfg.merge_icp_max_keyframes;
       if (name == "icp_max_keyframes") ifield = &cfg.icp_max_keyframes;
       if (name == "min_contradictions") ifield = &cfg.min_contradictions;
@@ -93,6 +101,7 @@ int main(int argc, char** argv) {
       const double v = std::strtod(kv.c_str() + eq + 1, nullptr);
       if (field != nullptr) *field = v;
       if (ifield != nullptr) *ifield = static_cast<int>(v);
+      if (field == &refine_enabled) cfg.refinement.enabled = v != 0;
     } else if (a == "--pairs") {
       dump_pairs = true;  // with --truth: every connection's pairs with their true world positions
     } else if (a == "--truth" && i + 1 < argc) {
@@ -137,6 +146,8 @@ int main(int argc, char** argv) {
   j["candidates"] = r.stats.candidates;
   j["merges"] = r.stats.merges;
   j["rejections"] = r.stats.rejections;
+  j["refinements"] = r.stats.refinements;
+  j["refinement_attempts"] = r.stats.refinement_attempts;
   auto seg = [](const server::SegmentId& s) { return nlohmann::json{{"agent", s.agent}, {"session", s.session}}; };
   auto mat = [](const Eigen::Isometry3d& T) {
     std::vector<double> v;
@@ -166,13 +177,24 @@ int main(int argc, char** argv) {
                                 {"verify_distance_m", c.verify_distance_m}, {"verify_time_s", c.verify_time_s},
                                 {"distinctive_pairs", c.distinctive_pairs}, {"contradictions", c.contradictions}, {"icp_converged", c.icp_converged}, {"icp_inlier_ratio", c.icp_inlier_ratio},
                                 {"icp_fitness", c.icp_fitness}, {"icp_horizontal_observability", c.icp_horizontal_observability},
-                                {"tilt_deg", c.tilt_deg}, {"fs_observed", c.free_space_observed}, {"fs_violations", c.free_space_violations}, {"history_agree", c.history_agree}, {"history_disagree", c.history_disagree}, {"pair_height_spread_m", c.pair_height_spread_m}, {"T_Aa_Ab", mat(c.T_Aa_Ab)}});
+                                {"tilt_deg", c.tilt_deg}, {"fs_observed", c.free_space_observed}, {"fs_violations", c.free_space_violations}, {"history_agree", c.history_agree}, {"history_disagree", c.history_disagree}, {"pair_height_spread_m", c.pair_height_spread_m}, {"T_Aa_Ab", mat(c.T_Aa_Ab)},
+                                {"refinements", c.refinements}, {"refinement_attempts", c.refinement_attempts},
+                                {"last_refinement", c.refinement_attempts > 0 ? to_string(c.last_refinement) : "none"},
+                                {"last_refinement_change_m", c.last_refinement_change_m},
+                                {"last_refinement_change_deg", c.last_refinement_change_deg},
+                                {"colocated_pairs", c.colocated_pairs}, {"T_Aa_Ab_at_merge", mat(c.T_Aa_Ab_at_merge)}});
     if (truth) {
       // The latest estimate against every keyframe the replay had: judged at the overlap when the truth
       // has trajectories (trans_err_m, rot_err_deg), and at the start poses (the *_start keys).
       auto& jc = j["connections"].back();
       const auto judgement = tools::judge_replayed(r, *truth, c.a, c.b, c.T_Aa_Ab, 1e300);
       add_judgement(jc, judgement, false);
+      if (c.state == CandidateState::kMerged) {
+        // T as merged, before any refinement, judged against the same keyframes (the refinement's before).
+        nlohmann::json at_merge;
+        add_judgement(at_merge, tools::judge_replayed(r, *truth, c.a, c.b, c.T_Aa_Ab_at_merge, 1e300), false);
+        jc["at_merge"] = at_merge;
+      }
       const auto ta = truth->T_W_A.find(c.a.agent);
       const auto tb = truth->T_W_A.find(c.b.agent);
       if (ta != truth->T_W_A.end() && tb != truth->T_W_A.end()) {
