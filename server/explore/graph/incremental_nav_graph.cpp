@@ -224,6 +224,7 @@ void IncrementalNavGraph::recompute_patches(Block& b) {
     for (int e = NavGraph::kSlots * u; e < NavGraph::kSlots * (u + 1); ++e) {
       const int v = nav_.graph.targets[e];
       if (v < 0 || local[v] > -2) continue;  // not in this block
+      if (!has_edge(nav_.graph, v, u)) continue;  // one way only: not a patch's join (nav_graph.hpp)
       const int a = find(static_cast<int>(i)), c = find(-2 - local[v]);
       if (a != c) uf[std::max(a, c)] = std::min(a, c);
     }

@@ -242,7 +242,7 @@ Roadmap build_roadmap(const NavGraph& nav, int block_cells) {
   for (int u = 0; u < n; ++u) {
     for (int e = g.offsets[u]; e < g.offsets[u + 1]; ++e) {
       const int v = g.targets[e];
-      if (v >= 0 && same_block(u, v)) {
+      if (v >= 0 && same_block(u, v) && has_edge(g, v, u)) {
         const int a = find(u), b = find(v);
         if (a != b) uf[std::max(a, b)] = std::min(a, b);
       }

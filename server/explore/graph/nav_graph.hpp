@@ -75,6 +75,11 @@ NavGraph build_nav_graph(const WorldModel& world);
 // of block_cells x block_cells columns (so floors and ramps stay separate nodes), placed at the patch's
 // member nearest its centroid (ties: the smallest (x, y, z), so the choice does not depend on node ids); an
 // edge wherever a traversability edge joins two patches, costing the distance between the two.
+// A patch is joined by edges that go both ways (joined_both_ways): the traversability graph has one-way
+// edges (into a steep or too-tight node, a step judged against the slope on one side, a bridge judged from
+// one side), and a patch joined through one would give the global planner routes through it that no path
+// on the traversability graph follows (session 8, loop/3 mtare: an agent sent back and forth for 200 s).
+// So every member of a patch reaches every other, and a roadmap route is a traversability path.
 struct Roadmap {
   Graph graph;
   std::vector<int> fine_rep;      // roadmap node -> representative traversability node (-1: a freed node)
@@ -82,6 +87,13 @@ struct Roadmap {
 };
 
 Roadmap build_roadmap(const NavGraph& nav, int block_cells);
+
+// Whether the graph has an edge v -> u (the way back of an edge u -> v).
+inline bool has_edge(const Graph& g, int v, int u) {
+  for (int e = g.offsets[v]; e < g.offsets[v + 1]; ++e)
+    if (g.targets[e] == u) return true;
+  return false;
+}
 
 // Whether fine node a is a better patch representative than b at squared distances da, db to the centroid.
 bool better_representative(const NavGraph& nav, int a, double da, int b, double db);

@@ -228,3 +228,49 @@ TEST(SetCover, CoversEverythingCoverableAndTakesForcedFirst) {
 
 }  // namespace
 }  // namespace muitare::explore
+
+namespace muitare::explore {
+namespace {
+
+// Three nodes in a row in one block: 0 <-> 1 both ways, 1 -> 2 one way only (2 cannot go back, as into a
+// node judged from one side). A patch joined through the one-way edge would let the global planner route
+// from 2 to 0, which no traversability path does (session 8, loop/3 mtare: an agent sent back and forth for
+// 200 s, the A* to its route's next waypoint failing). The patches are {0, 1} and {2}; the roadmap edge goes
+// from the first to the second only.
+TEST(NavGraph, AOneWayEdgeDoesNotJoinAPatchAndTheRoadmapKeepsItsDirection) {
+  NavGraph nav;
+  const int n = 3;
+  nav.res = 0.5;
+  nav.graph.pos = {Eigen::Vector3f(0.25f, 0.25f, 0), Eigen::Vector3f(0.75f, 0.25f, 0), Eigen::Vector3f(1.25f, 0.25f, 0)};
+  nav.graph.offsets.resize(n + 1);
+  for (int u = 0; u <= n; ++u) nav.graph.offsets[u] = NavGraph::kSlots * u;
+  nav.graph.targets.assign(NavGraph::kSlots * n, -1);
+  nav.graph.costs.assign(NavGraph::kSlots * n, 0.0f);
+  auto edge = [&](int u, int slot, int v) {
+    nav.graph.targets[NavGraph::kSlots * u + slot] = v;
+    nav.graph.costs[NavGraph::kSlots * u + slot] = 0.5f;
+  };
+  edge(0, 0, 1);
+  edge(1, 4, 0);
+  edge(1, 0, 2);  // no 2 -> 1
+  nav.ix = {0, 1, 2};
+  nav.iy = {0, 0, 0};
+  nav.alive.assign(n, 1);
+  nav.frontier.assign(n, 0);
+  nav.near_obstacle.assign(n, 0);
+  nav.steep.assign(n, 0);
+  nav.tight.assign(n, 0);
+  nav.live = n;
+  const Roadmap rm = build_roadmap(nav, 8);
+  ASSERT_EQ(rm.graph.size(), 2) << "the one-way edge does not join a patch";
+  EXPECT_EQ(rm.node_of_fine[0], rm.node_of_fine[1]);
+  EXPECT_NE(rm.node_of_fine[1], rm.node_of_fine[2]);
+  const int a = rm.node_of_fine[0], b = rm.node_of_fine[2];
+  EXPECT_TRUE(has_edge(rm.graph, a, b)) << "the roadmap goes where the traversability graph goes";
+  EXPECT_FALSE(has_edge(rm.graph, b, a)) << "and not back";
+  EXPECT_TRUE(astar(rm.graph, b, a).empty());
+  EXPECT_TRUE(astar(nav.graph, 2, 0).empty());
+}
+
+}  // namespace
+}  // namespace muitare::explore
