@@ -9,6 +9,7 @@
 #include <set>
 
 #include "server/merge/inner_connection.hpp"
+#include "server/merge/overlap_cloud.hpp"
 #include "server/merge/overlap_refinement.hpp"
 #include "server/merge/ring_key_index.hpp"
 #include "server/merge/sequence_matching.hpp"
@@ -577,20 +578,15 @@ struct MergeEngine::Impl {
     const size_t take = std::min(n, static_cast<size_t>(std::max(1, max_keyframes)));
     std::vector<Eigen::Vector3f> src, tgt;
     std::set<size_t> used_a, used_b;
-    const float r2 = static_cast<float>(cfg.icp_max_point_range_m * cfg.icp_max_point_range_m);
     for (size_t k = 0; k < take; ++k) {
       const auto& p = c.pairs[take > 1 ? k * (n - 1) / (take - 1) : n / 2];
       if (used_a.insert(p.query_index).second) {
         const auto& ka = kf(c.a, p.query_index);
-        for (const auto& q : ka.points_S) {
-          if (q.squaredNorm() <= r2) tgt.push_back((ka.T_A_S * q.cast<double>()).cast<float>());
-        }
+        append_points_in_frame(ka.T_A_S, ka.points_S, cfg.icp_max_point_range_m, tgt);
       }
       if (used_b.insert(p.target_index).second) {
         const auto& kb = kf(c.b, p.target_index);
-        for (const auto& q : kb.points_S) {
-          if (q.squaredNorm() <= r2) src.push_back((kb.T_A_S * q.cast<double>()).cast<float>());
-        }
+        append_points_in_frame(kb.T_A_S, kb.points_S, cfg.icp_max_point_range_m, src);
       }
     }
     const auto r = registration::align_coarse_to_fine(src, tgt, c.T_Aa_Ab, final ? merge_icp_stages() : detection_icp_stages(), cfg.icp);

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <set>
 
+#include "server/merge/overlap_cloud.hpp"
 #include "server/merge/submap_graph.hpp"
 #include "server/merge/transform_checks.hpp"
 
@@ -37,21 +38,12 @@ RefinementResult refine_overlap(const Eigen::Isometry3d& current_T_Aa_Ab, const 
   // several pairs enters its cloud once.
   const size_t n = agreeing.size();
   const size_t take = std::min(n, static_cast<size_t>(std::max(2, config.max_keyframes)));
-  const float r2 = static_cast<float>(config.max_point_range_m * config.max_point_range_m);
   std::vector<Eigen::Vector3f> src, tgt;  // b's points in A_b, a's points in A_a
   std::set<const Eigen::Isometry3d*> used_a, used_b;
   for (size_t k = 0; k < take; ++k) {
     const OverlapPairInput& p = *agreeing[k * (n - 1) / (take - 1)];
-    if (used_a.insert(p.T_Aa_Sa).second) {
-      for (const auto& q : *p.points_Sa) {
-        if (q.squaredNorm() <= r2) tgt.push_back((*p.T_Aa_Sa * q.cast<double>()).cast<float>());
-      }
-    }
-    if (used_b.insert(p.T_Ab_Sb).second) {
-      for (const auto& q : *p.points_Sb) {
-        if (q.squaredNorm() <= r2) src.push_back((*p.T_Ab_Sb * q.cast<double>()).cast<float>());
-      }
-    }
+    if (used_a.insert(p.T_Aa_Sa).second) append_points_in_frame(*p.T_Aa_Sa, *p.points_Sa, config.max_point_range_m, tgt);
+    if (used_b.insert(p.T_Ab_Sb).second) append_points_in_frame(*p.T_Ab_Sb, *p.points_Sb, config.max_point_range_m, src);
   }
   out.keyframes_used = static_cast<int>(std::min(used_a.size(), used_b.size()));
   out.icp = registration::align_coarse_to_fine(src, tgt, current_T_Aa_Ab, stages, icp);
