@@ -75,7 +75,7 @@ NavGraph build_nav_graph(const WorldModel& world);
 // of block_cells x block_cells columns (so floors and ramps stay separate nodes), placed at the patch's
 // member nearest its centroid (ties: the smallest (x, y, z), so the choice does not depend on node ids); an
 // edge wherever a traversability edge joins two patches, costing the distance between the two.
-// A patch is joined by edges that go both ways (joined_both_ways): the traversability graph has one-way
+// A patch is joined by edges that go both ways (has_edge both ways, below): the traversability graph has one-way
 // edges (into a steep or too-tight node, a step judged against the slope on one side, a bridge judged from
 // one side), and a patch joined through one would give the global planner routes through it that no path
 // on the traversability graph follows (session 8, loop/3 mtare: an agent sent back and forth for 200 s).
