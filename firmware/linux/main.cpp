@@ -25,13 +25,14 @@
 #include <cstring>
 #include <ctime>
 #include <poll.h>
-#include <sys/resource.h>
 #include <string>
 #include <unistd.h>
 
 #include "firmware/core/agent.hpp"
 #include "firmware/core/drive/can_drive.hpp"
+#include "firmware/linux/agent_can_filter.hpp"
 #include "firmware/linux/split_port.hpp"
+#include "firmware/linux/timing_line.hpp"
 #include "firmware/linux/vlp16_udp_source.hpp"
 #include "shared/bus/open_port.hpp"
 
@@ -182,14 +183,7 @@ int main(int argc, char** argv) {
   if (session == 0) session = (static_cast<unsigned long>(bus::monotonic_now_us()) ^ static_cast<unsigned long>(getpid())) % 0xFFFF + 1;
 
   bus::PortOptions port_options;
-  if (can_filter) {
-    // Matched on the identifier's destination and source bytes (shared/protocol/ids.hpp), extended frames only.
-    const canid_t kDstSrc = 0xFFFFu | CAN_EFF_FLAG;
-    const canid_t me = static_cast<canid_t>(node) << 8;
-    port_options.add_filter(CAN_EFF_FLAG | me | protocol::kServerNode, kDstSrc);
-    port_options.add_filter(CAN_EFF_FLAG | static_cast<canid_t>(protocol::kBroadcast) << 8 | protocol::kServerNode, kDstSrc);
-    port_options.add_filter(CAN_EFF_FLAG | me | protocol::drive_node_of(static_cast<uint8_t>(node)), kDstSrc);
-  }
+  if (can_filter) linux_agent::add_agent_can_filters(port_options, static_cast<protocol::NodeId>(node));
   bus::ErrorText err;
   std::unique_ptr<bus::PollablePort> port = bus::open_os_port(bus, port_options, &err);
   if (!port) {
@@ -261,34 +255,11 @@ int main(int argc, char** argv) {
                    c.follower.paths_rejected_malformed + c.follower.paths_rejected_stale +
                        c.follower.paths_rejected_session + c.follower.paths_rejected_not_running,
                    c.keyframe.sent, c.keyframe.made, c.follower.watchdog_stops, ctl.p99_ticks(), ctl.max_ticks);
-      // Where the process's time goes (docs/hil.md, "Session 8"): each task's and the lidar ingest's summed
-      // wall time (their TickSource is CLOCK_MONOTONIC, so preemption counts in), p99, max and periods
-      // skipped, against the process's CPU time (getrusage) since start; the rest is the loop (poll, the
-      // lidar socket and packet decoding, the bus port).
       {
-        const auto ms = [](uint64_t ticks) { return static_cast<double>(ticks) * 1e-6; };
-        const auto us = [](uint32_t ticks) { return static_cast<double>(ticks) * 1e-3; };
         char line[512];
-        int used = std::snprintf(line, sizeof line, "muitare-agent: timing");
-        const struct {
-          const char* name;
-          const TaskStats& s;
-        } parts[] = {{"link", agent->task_stats(TaskId::kLink)},
-                     {"control", agent->task_stats(TaskId::kControl)},
-                     {"keyframe", agent->task_stats(TaskId::kKeyframe)},
-                     {"safety", agent->task_stats(TaskId::kSafety)},
-                     {"ingest", agent->ingest_stats()}};
-        for (const auto& part : parts)
-          used += std::snprintf(line + used, sizeof line - static_cast<size_t>(used),
-                                " %s=%u/%.0fms/p99=%.0fus/max=%.0fus/late=%u", part.name, part.s.count,
-                                ms(part.s.total_ticks), us(part.s.p99_ticks()), us(part.s.max_ticks), part.s.late);
-        rusage ru{};
-        getrusage(RUSAGE_SELF, &ru);
-        const double cpu_s = static_cast<double>(ru.ru_utime.tv_sec + ru.ru_stime.tv_sec) +
-                             static_cast<double>(ru.ru_utime.tv_usec + ru.ru_stime.tv_usec) * 1e-6;
-        std::fprintf(stderr, "%s cpu=%.2fs (user %.2f) wall=%.1fs\n", line, cpu_s,
-                     static_cast<double>(ru.ru_utime.tv_sec) + static_cast<double>(ru.ru_utime.tv_usec) * 1e-6,
-                     static_cast<double>(now - start) * 1e-6);
+        linux_agent::format_timing_line(*agent, linux_agent::process_cpu(), static_cast<double>(now - start) * 1e-6, line,
+                                        sizeof line);
+        std::fprintf(stderr, "%s\n", line);
       }
       if (can_drive) {
         const DriveOdometryCounters& o = split.odometry().counters();

@@ -1,6 +1,7 @@
 # Tests of firmware/linux/ (muitare-agent's Linux ports): the VLP-16 UDP source over loopback, and the
 # hardware-in-loop lidar path end to end (simulator -> emitter -> UDP -> source) when the simulator is built.
-muitare_test(test_fw_linux SOURCES vlp16_udp_source_test.cpp split_port_test.cpp LIBS muitare_agent_linux)
+muitare_test(test_fw_linux SOURCES vlp16_udp_source_test.cpp split_port_test.cpp agent_can_filter_test.cpp timing_line_test.cpp
+  LIBS muitare_agent_linux muitare_bus)
 
 if(TARGET muitare_sim)
   if(TARGET muitare_sim_vlp16)
