@@ -1,5 +1,8 @@
 #include "sim/world/start_poses.hpp"
 
+#include "sim/physics/physics_world.hpp"
+
+#include <algorithm>
 #include <cmath>
 #include <random>
 #include <string>
@@ -21,8 +24,37 @@ bool clear_around(const FreeSpaceGraph& fs, const Eigen::Vector3d& p) {
 
 }  // namespace
 
+TurnClearance turn_clearance_for_default_vehicle() {
+  const VehicleShape shape;
+  TurnClearance c;
+  c.radius_m = std::hypot(shape.length_m / 2, shape.width_m / 2) + 0.06;
+  c.high_m = shape.base_height_m() + 0.05 + shape.body_height_m / 2;
+  return c;
+}
+
+bool has_room_to_turn(const RayCaster& caster, const Eigen::Vector3d& ground, const TurnClearance& c) {
+  const int heights = std::max(1, c.heights);
+  for (int h = 0; h < heights; ++h) {
+    const double z = heights == 1 ? c.low_m : c.low_m + (c.high_m - c.low_m) * h / (heights - 1);
+    const Eigen::Vector3f origin = (ground + Eigen::Vector3d(0, 0, z)).cast<float>();
+    for (int k = 0; k < c.directions; ++k) {
+      const double a = 2 * M_PI * k / c.directions;
+      const Eigen::Vector3f dir(static_cast<float>(std::cos(a)), static_cast<float>(std::sin(a)), 0.f);
+      const RayHit hit = caster.cast(origin, dir, 0.f, static_cast<float>(c.radius_m));
+      if (hit.hit && std::abs(hit.normal.z()) < c.ground_normal_z) return false;
+    }
+  }
+  return true;
+}
+
 std::vector<StartPose> choose_start_poses(const World& world, const FreeSpaceGraph& fs, const ScenarioConfig& cfg,
                                           uint64_t seed) {
+  const RayCaster caster(world.mesh);
+  return choose_start_poses(world, fs, caster, cfg, seed);
+}
+
+std::vector<StartPose> choose_start_poses(const World& world, const FreeSpaceGraph& fs, const RayCaster& caster,
+                                          const ScenarioConfig& cfg, uint64_t seed, const TurnClearance& clearance) {
   if (!cfg.explicit_starts.empty()) {
     std::vector<StartPose> out;
     for (size_t i = 0; i < cfg.explicit_starts.size(); ++i) {
@@ -46,6 +78,7 @@ std::vector<StartPose> choose_start_poses(const World& world, const FreeSpaceGra
     }
     candidates.push_back(p);
   }
+  auto clear = [&](const Eigen::Vector3d& p) { return clear_around(fs, p) && has_room_to_turn(caster, p, clearance); };
   std::mt19937_64 rng(seed);
   std::vector<StartPose> out;
   auto separated = [&](const Eigen::Vector3d& p) {
@@ -65,7 +98,7 @@ std::vector<StartPose> choose_start_poses(const World& world, const FreeSpaceGra
       Eigen::Vector3d best_p;
       for (int t = 0; t < 400; ++t) {
         const Eigen::Vector3d p = candidates[pick(rng)];
-        if (!separated(p) || !clear_around(fs, p)) continue;
+        if (!separated(p) || !clear(p)) continue;
         double d = 1e300;
         for (const auto& s : out) d = std::min(d, (s.ground - p).norm());
         if (d > best) {
@@ -83,7 +116,7 @@ std::vector<StartPose> choose_start_poses(const World& world, const FreeSpaceGra
         if (cfg.start_placement == StartPlacement::kNear && i > 0 &&
             (p - out.front().ground).norm() > cfg.near_radius_m)
           continue;
-        if (!separated(p) || !clear_around(fs, p)) continue;
+        if (!separated(p) || !clear(p)) continue;
         out.push_back({p, yaw(rng)});
         placed = true;
       }
@@ -91,7 +124,7 @@ std::vector<StartPose> choose_start_poses(const World& world, const FreeSpaceGra
     if (!placed)
       throw ScenarioError("scenario field 'robots': cannot place robot " + std::to_string(i + 1) + " of " +
                           std::to_string(cfg.robots) + " in world '" + world.name +
-                          "' (not enough clear ground for the start separation)");
+                          "' (not enough clear ground: room to turn on the spot and the start separation)");
   }
   return out;
 }
