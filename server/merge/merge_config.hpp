@@ -8,6 +8,7 @@
 #include "server/merge/free_space_check.hpp"
 #include "server/merge/overlap_refinement.hpp"
 #include "server/merge/scan_context.hpp"
+#include "server/merge/transform_ambiguity.hpp"
 #include "server/registration/icp.hpp"
 
 namespace muitare::server::merge {
@@ -127,6 +128,14 @@ struct MergeConfig {
   // merged (log g2s2, 89 m / 91 deg) 0.18, the strip alias 0.08.
   double min_horizontal_observability = 0.3;
   int min_free_space_observed = 200;
+  // Ambiguity (mui-tare, at the merge decision; transform_ambiguity.hpp): T must fit the data clearly
+  // better than T turned by a quarter, half and three quarters of a turn about the overlap and re-aligned.
+  // An ambiguous overlap is not merged; it stays in (or goes to) active verification, whose path leads
+  // beyond the ambiguous place, and is judged again as the overlap grows (every
+  // ambiguity_rejudge_new_pairs new pairs). gate = false: judged and reported, never held.
+  AmbiguityConfig turn_ambiguity;
+  bool turn_ambiguity_gate = true;
+  int ambiguity_rejudge_new_pairs = 2;
 
   // --- Transform (ICP between the associated clouds, started from the descriptor yaw).
   registration::IcpConfig icp;

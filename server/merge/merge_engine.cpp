@@ -128,6 +128,10 @@ struct Candidate {
   int refinement_attempts = 0;
   RefinementVerdict last_refinement = RefinementVerdict::kAccepted;
   double last_refinement_change_m = 0, last_refinement_change_deg = 0;
+  // The latest ambiguity judgement (transform_ambiguity.hpp) and L when it was made (-1: never).
+  AmbiguityResult ambiguity;
+  int ambiguity_L = -1;
+  int ambiguity_checks = 0;
 
   int L() const { return static_cast<int>(pairs.size()); }
   int overlap_size() const { return static_cast<int>(pairs.size() + colocated.size()); }
@@ -466,13 +470,38 @@ struct MergeEngine::Impl {
     return out;
   }
   // Free-space consistency of T over everything both segments have scanned (free_space_check.hpp).
+  std::vector<ScanRef> scans_of(SegmentId s) const {
+    std::vector<ScanRef> out;
+    for (const auto& k : store.segment(s)->keyframes) out.push_back(ScanRef{&k.T_A_S, &k.points_S});
+    return out;
+  }
   FreeSpaceResult free_space_of(const Candidate& c) const {
-    auto scans = [&](SegmentId s) {
-      std::vector<ScanRef> out;
-      for (const auto& k : store.segment(s)->keyframes) out.push_back(ScanRef{&k.T_A_S, &k.points_S});
-      return out;
-    };
-    return check_free_space_both(scans(c.a), scans(c.b), c.T_Aa_Ab, cfg.free_space);
+    return check_free_space_both(scans_of(c.a), scans_of(c.b), c.T_Aa_Ab, cfg.free_space);
+  }
+
+  // Ambiguity of T (mui-tare, at the merge decision): judged again once the overlap has grown by
+  // ambiguity_rejudge_new_pairs since the last judgement; true when the merge must wait.
+  bool ambiguity_holds(Candidate& c) {
+    if (cfg.strategy != MergeStrategy::kMuiTare || !cfg.turn_ambiguity.enabled) return false;
+    if (c.ambiguity_L < 0 || c.L() - c.ambiguity_L >= std::max(1, cfg.ambiguity_rejudge_new_pairs)) {
+      c.ambiguity_L = c.L();
+      std::vector<Eigen::Vector3f> src, tgt;
+      overlap_clouds(c, cfg.merge_icp_max_keyframes, src, tgt);
+      Eigen::Vector3d centre = Eigen::Vector3d::Zero();
+      for (const size_t j : c.matched_b) centre += kf(c.b, j).position_A();
+      if (!c.matched_b.empty()) centre /= static_cast<double>(c.matched_b.size());
+      c.ambiguity = judge_ambiguity(src, tgt, scans_of(c.a), scans_of(c.b), c.T_Aa_Ab, centre, cfg.turn_ambiguity,
+                                    cfg.free_space, detection_icp_stages(), cfg.icp);
+      ++c.ambiguity_checks;
+      ++stats.ambiguity_checks;
+      if (c.ambiguity.ambiguous) ++stats.ambiguity_holds;
+    }
+    return cfg.turn_ambiguity_gate && c.ambiguity.ambiguous;
+  }
+  // Held as ambiguous at this overlap already: nothing new to judge until it grows.
+  bool held_ambiguous(const Candidate& c) const {
+    return cfg.strategy == MergeStrategy::kMuiTare && cfg.turn_ambiguity.enabled && cfg.turn_ambiguity_gate &&
+           c.ambiguity.ambiguous && c.ambiguity_L >= 0 && c.L() - c.ambiguity_L < std::max(1, cfg.ambiguity_rejudge_new_pairs);
   }
   // Updates the candidate's free-space figures; true when they refute T.
   bool free_space_refutes(Candidate& c) const {
@@ -573,10 +602,21 @@ struct MergeEngine::Impl {
   // (itself from the descriptor yaw). Updates T_Aa_Ab on success.
   // final: the merge's refinement, over more of the overlap and down to a finer voxel (precision).
   bool refine_transform(Candidate& c, bool final = false) {
-    const size_t n = c.pairs.size();
-    const int max_keyframes = final ? cfg.merge_icp_max_keyframes : cfg.icp_max_keyframes;
-    const size_t take = std::min(n, static_cast<size_t>(std::max(1, max_keyframes)));
     std::vector<Eigen::Vector3f> src, tgt;
+    overlap_clouds(c, final ? cfg.merge_icp_max_keyframes : cfg.icp_max_keyframes, src, tgt);
+    const auto r = registration::align_coarse_to_fine(src, tgt, c.T_Aa_Ab, final ? merge_icp_stages() : detection_icp_stages(), cfg.icp);
+    c.icp = r;
+    if (!r.converged || r.inlier_ratio < cfg.icp_min_inlier_ratio) return false;
+    c.T_Aa_Ab = r.T_target_source;
+    return true;
+  }
+
+  // The overlap's clouds for an ICP: up to max_keyframes pairs spread evenly over the overlap, b's
+  // keyframes (source, in A_b) and a's (target, in A_a).
+  void overlap_clouds(const Candidate& c, int max_keyframes, std::vector<Eigen::Vector3f>& src, std::vector<Eigen::Vector3f>& tgt) const {
+    const size_t n = c.pairs.size();
+    if (n == 0) return;
+    const size_t take = std::min(n, static_cast<size_t>(std::max(1, max_keyframes)));
     std::set<size_t> used_a, used_b;
     for (size_t k = 0; k < take; ++k) {
       const auto& p = c.pairs[take > 1 ? k * (n - 1) / (take - 1) : n / 2];
@@ -589,11 +629,6 @@ struct MergeEngine::Impl {
         append_points_in_frame(kb.T_A_S, kb.points_S, cfg.icp_max_point_range_m, src);
       }
     }
-    const auto r = registration::align_coarse_to_fine(src, tgt, c.T_Aa_Ab, final ? merge_icp_stages() : detection_icp_stages(), cfg.icp);
-    c.icp = r;
-    if (!r.converged || r.inlier_ratio < cfg.icp_min_inlier_ratio) return false;
-    c.T_Aa_Ab = r.T_target_source;
-    return true;
   }
 
   std::vector<registration::IcpStage> detection_icp_stages() const {
@@ -749,13 +784,16 @@ struct MergeEngine::Impl {
           finish_merge(c, /*refine=*/false);
           return;
         }
-        if (cfg.strategy == MergeStrategy::kMuiTare && merge_ready(c)) {
+        if (cfg.strategy == MergeStrategy::kMuiTare && merge_ready(c) && !held_ambiguous(c)) {
           if (history_contradicts(c) || free_space_refutes(c)) {
             reject(c, RejectReason::kContradicted);
-          } else {
-            finish_merge(c, /*refine=*/true);
+            return;
           }
-          return;
+          // Locally ambiguous: not a merge at once; active verification leads beyond the place (Alg. 2).
+          if (!ambiguity_holds(c)) {
+            finish_merge(c, /*refine=*/true);
+            return;
+          }
         }
         start_verification(c);
         return;
@@ -816,13 +854,16 @@ struct MergeEngine::Impl {
             return;
           }
         } else {
-          if (merge_ready(c)) {
+          if (merge_ready(c) && !held_ambiguous(c)) {
             if (cfg.strategy == MergeStrategy::kMuiTare && (history_contradicts(c) || free_space_refutes(c))) {
               reject(c, RejectReason::kContradicted);
-            } else {
-              finish_merge(c, /*refine=*/true);
+              return;
             }
-            return;
+            // Ambiguous: keep verifying (eq. 3 still judges the progress); judged again as the overlap grows.
+            if (!ambiguity_holds(c)) {
+              finish_merge(c, /*refine=*/true);
+              return;
+            }
           }
           c.gain = verification_gain(w, c.w0, now_s, c.t0, cfg.C_eps, cfg.gain_eps);
           if (c.gain < cfg.gain_threshold) {
@@ -1165,6 +1206,17 @@ std::vector<CandidateView> MergeEngine::candidates() const {
     v.last_refinement_change_m = c.last_refinement_change_m;
     v.last_refinement_change_deg = c.last_refinement_change_deg;
     v.colocated_pairs = static_cast<int>(c.colocated.size());
+    v.ambiguity_checks = c.ambiguity_checks;
+    v.ambiguous = c.ambiguity.ambiguous;
+    v.ambiguity_own_share = c.ambiguity.judged ? c.ambiguity.own.violation_share() : -1.0;
+    v.ambiguity_best_competitor_share = c.ambiguity.judged ? c.ambiguity.best_competitor_share : -1.0;
+    for (size_t k = 0; k < c.ambiguity.competitors.size(); ++k) {
+      const auto& comp = c.ambiguity.competitors[k];
+      const auto e = cycle_error(comp.T_Aa_Ab, c.T_Aa_Ab);
+      v.ambiguity_competitors.push_back(CandidateView::Competitor{
+          360.0 * static_cast<double>(k + 1) / std::max(2, impl_->cfg.turn_ambiguity.turns), comp.fits, comp.inlier_ratio,
+          comp.free_space.observed > 0 ? comp.free_space.violation_share() : -1.0, e.translation_m, e.rotation_rad * 180.0 / std::numbers::pi});
+    }
     v.T_Aa_Ab_at_merge = c.state == CandidateState::kMerged ? c.T_at_merge : c.T_Aa_Ab;
     for (const auto& p : c.pairs) {
       v.pairs.push_back(CandidatePairView{p.query_index, p.target_index, impl_->kf(c.a, p.query_index).position_A(),

@@ -155,6 +155,20 @@ struct CandidateView {
   double last_refinement_change_m = 0, last_refinement_change_deg = 0;
   int colocated_pairs = 0;  // keyframe pairs the merged T puts within refinement.colocated_radius_m
   Eigen::Isometry3d T_Aa_Ab_at_merge = Eigen::Isometry3d::Identity();
+  // The latest ambiguity judgement at a merge decision (mui-tare, transform_ambiguity.hpp): how many were
+  // made, whether the last found a turned competitor as consistent as T, the free-space violation shares
+  // of T and of the best fitting competitor (-1 before any judgement; the competitor's 1 when none fits).
+  int ambiguity_checks = 0;
+  bool ambiguous = false;
+  double ambiguity_own_share = -1, ambiguity_best_competitor_share = -1;
+  struct Competitor {
+    double turn_deg = 0;       // the starting turn about the overlap's centre
+    bool fits = false;         // ICP converged with inliers, observed enough, not T again
+    double inlier_ratio = 0;
+    double share = -1;         // free-space violation share (-1 when not judged)
+    double offset_m = 0, offset_deg = 0;  // how far its T lies from the candidate's
+  };
+  std::vector<Competitor> ambiguity_competitors;
 };
 
 struct MergeStats {
@@ -167,7 +181,9 @@ struct MergeStats {
   uint64_t candidates = 0, merges = 0, rejections = 0;
   uint64_t refinement_attempts = 0;
   uint64_t refinements = 0;  // accepted re-alignments of merged connections (overlap_refinement.hpp)
-  uint64_t detections_suppressed = 0;  // sequences not made candidates: a verified rejection of the same connection
+  uint64_t detections_suppressed = 0;
+  uint64_t ambiguity_checks = 0;  // ambiguity judgements at merge decisions (transform_ambiguity.hpp)
+  uint64_t ambiguity_holds = 0;   // ... that found T ambiguous (the merge waited)  // sequences not made candidates: a verified rejection of the same connection
 };
 
 class MergeEngine {

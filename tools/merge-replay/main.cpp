@@ -81,6 +81,12 @@ int main(int argc, char** argv) {
       if (name == "sequence_height_tolerance_m") field = &cfg.sequence_height_tolerance_m;
       if (name == "verify_waypoint_timeout_s") field = &cfg.verify_waypoint_timeout_s;
       if (name == "verification_handover_after_s") field = &cfg.verification_handover_after_s;
+      double ambiguity_mode = -1;
+      if (name == "turn_ambiguity") field = &ambiguity_mode;  // 0 off, 1 gate, 2 judged and reported only
+      if (name == "ambiguity_min_ratio") field = &cfg.turn_ambiguity.min_ratio;
+      if (name == "ambiguity_min_margin") field = &cfg.turn_ambiguity.min_margin;
+      if (name == "ambiguity_min_inlier_ratio") field = &cfg.turn_ambiguity.min_inlier_ratio;
+      if (name == "ambiguity_rejudge_new_pairs") ifield = &cfg.ambiguity_rejudge_new_pairs;
       double refine_enabled = -1;
       if (name == "refine_after_merge") field = &refine_enabled;  // 0 or 1
       if (name == "refine_growth_ratio") field = &cfg.refinement.growth_ratio;
@@ -102,6 +108,10 @@ int main(int argc, char** argv) {
       if (field != nullptr) *field = v;
       if (ifield != nullptr) *ifield = static_cast<int>(v);
       if (field == &refine_enabled) cfg.refinement.enabled = v != 0;
+      if (field == &ambiguity_mode) {
+        cfg.turn_ambiguity.enabled = v != 0;
+        cfg.turn_ambiguity_gate = v == 1;
+      }
     } else if (a == "--pairs") {
       dump_pairs = true;  // with --truth: every connection's pairs with their true world positions
     } else if (a == "--truth" && i + 1 < argc) {
@@ -148,6 +158,8 @@ int main(int argc, char** argv) {
   j["rejections"] = r.stats.rejections;
   j["refinements"] = r.stats.refinements;
   j["refinement_attempts"] = r.stats.refinement_attempts;
+  j["ambiguity_checks"] = r.stats.ambiguity_checks;
+  j["ambiguity_holds"] = r.stats.ambiguity_holds;
   auto seg = [](const server::SegmentId& s) { return nlohmann::json{{"agent", s.agent}, {"session", s.session}}; };
   auto mat = [](const Eigen::Isometry3d& T) {
     std::vector<double> v;
@@ -182,7 +194,17 @@ int main(int argc, char** argv) {
                                 {"last_refinement", c.refinement_attempts > 0 ? to_string(c.last_refinement) : "none"},
                                 {"last_refinement_change_m", c.last_refinement_change_m},
                                 {"last_refinement_change_deg", c.last_refinement_change_deg},
-                                {"colocated_pairs", c.colocated_pairs}, {"T_Aa_Ab_at_merge", mat(c.T_Aa_Ab_at_merge)}});
+                                {"colocated_pairs", c.colocated_pairs}, {"T_Aa_Ab_at_merge", mat(c.T_Aa_Ab_at_merge)},
+                                {"ambiguity_checks", c.ambiguity_checks}, {"ambiguous", c.ambiguous},
+                                {"ambiguity_own_share", c.ambiguity_own_share},
+                                {"ambiguity_best_competitor_share", c.ambiguity_best_competitor_share}});
+    {
+      auto& comps = j["connections"].back()["ambiguity_competitors"] = nlohmann::json::array();
+      for (const auto& k : c.ambiguity_competitors) {
+        comps.push_back({{"turn_deg", k.turn_deg}, {"fits", k.fits}, {"inlier_ratio", k.inlier_ratio}, {"share", k.share},
+                         {"offset_m", k.offset_m}, {"offset_deg", k.offset_deg}});
+      }
+    }
     if (truth) {
       // The latest estimate against every keyframe the replay had: judged at the overlap when the truth
       // has trajectories (trans_err_m, rot_err_deg), and at the start poses (the *_start keys).
