@@ -190,9 +190,8 @@ struct MergeConfig {
   int rejection_override_length = 10;
 
   // --- Refinement after the merge (overlap_refinement.hpp): merged connections keep collecting pairs and
-  // are re-aligned over the accumulated overlap. Its min_inlier_ratio, min_horizontal_observability and
-  // max_point_range_m are ignored here: the engine uses icp_min_inlier_ratio, min_horizontal_observability
-  // and icp_max_point_range_m above (one gate for the merge and its refinements).
+  // are re-aligned over the accumulated overlap. Its quality gates are the merge's own (RefinementGates from
+  // icp_min_inlier_ratio, min_horizontal_observability and icp_max_point_range_m above).
   OverlapRefinementConfig refinement;
 
   // --- Sub-map consistency: a merged edge that closes a cycle must agree with the sub-map's transforms.

@@ -1071,11 +1071,9 @@ struct MergeEngine::Impl {
         // Paired by where T puts them, so they agree with T by construction: the ICP judges them.
         in.push_back(OverlapPairInput{&ka.T_A_S, &ka.points_S, &kb.T_A_S, &kb.points_S, c.T_Aa_Ab});
       }
-      OverlapRefinementConfig rc = cfg.refinement;
-      rc.min_inlier_ratio = cfg.icp_min_inlier_ratio;
-      rc.min_horizontal_observability = cfg.min_horizontal_observability;
-      rc.max_point_range_m = cfg.icp_max_point_range_m;
-      const RefinementResult r = refine_overlap(c.T_Aa_Ab, in, rc, merge_icp_stages(), cfg.icp);
+      // One gate for the merge and its refinements.
+      const RefinementGates gates{cfg.icp_min_inlier_ratio, cfg.min_horizontal_observability, cfg.icp_max_point_range_m};
+      const RefinementResult r = refine_overlap(c.T_Aa_Ab, in, cfg.refinement, gates, merge_icp_stages(), cfg.icp);
       ++c.refinement_attempts;
       ++stats.refinement_attempts;
       c.last_refinement = r.verdict;

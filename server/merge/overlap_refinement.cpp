@@ -21,7 +21,8 @@ const char* to_string(RefinementVerdict v) {
 }
 
 RefinementResult refine_overlap(const Eigen::Isometry3d& current_T_Aa_Ab, const std::vector<OverlapPairInput>& pairs,
-                                const OverlapRefinementConfig& config, const std::vector<registration::IcpStage>& stages,
+                                const OverlapRefinementConfig& config, const RefinementGates& gates,
+                                const std::vector<registration::IcpStage>& stages,
                                 const registration::IcpConfig& icp) {
   RefinementResult out;
   out.T_Aa_Ab = current_T_Aa_Ab;
@@ -42,16 +43,16 @@ RefinementResult refine_overlap(const Eigen::Isometry3d& current_T_Aa_Ab, const 
   std::set<const Eigen::Isometry3d*> used_a, used_b;
   for (size_t k = 0; k < take; ++k) {
     const OverlapPairInput& p = *agreeing[k * (n - 1) / (take - 1)];
-    if (used_a.insert(p.T_Aa_Sa).second) append_points_in_frame(*p.T_Aa_Sa, *p.points_Sa, config.max_point_range_m, tgt);
-    if (used_b.insert(p.T_Ab_Sb).second) append_points_in_frame(*p.T_Ab_Sb, *p.points_Sb, config.max_point_range_m, src);
+    if (used_a.insert(p.T_Aa_Sa).second) append_points_in_frame(*p.T_Aa_Sa, *p.points_Sa, gates.max_point_range_m, tgt);
+    if (used_b.insert(p.T_Ab_Sb).second) append_points_in_frame(*p.T_Ab_Sb, *p.points_Sb, gates.max_point_range_m, src);
   }
   out.keyframes_used = static_cast<int>(std::min(used_a.size(), used_b.size()));
   out.icp = registration::align_coarse_to_fine(src, tgt, current_T_Aa_Ab, stages, icp);
-  if (!out.icp.converged || out.icp.inlier_ratio < config.min_inlier_ratio) {
+  if (!out.icp.converged || out.icp.inlier_ratio < gates.min_inlier_ratio) {
     out.verdict = RefinementVerdict::kIcpFailed;
     return out;
   }
-  if (horizontal_observability(out.icp.information) < config.min_horizontal_observability) {
+  if (horizontal_observability(out.icp.information) < gates.min_horizontal_observability) {
     out.verdict = RefinementVerdict::kUnobservable;
     return out;
   }

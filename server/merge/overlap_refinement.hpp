@@ -39,7 +39,13 @@ struct OverlapRefinementConfig {
   // A correction larger than this is not a refinement (the merge's overlap was already aligned): refused.
   double max_translation_m = 1.0;
   double max_rotation_rad = 0.05;  // about 3 degrees
-  // Quality gates, as at the merge (MergeConfig::icp_min_inlier_ratio, min_horizontal_observability).
+};
+
+// The quality gates a refinement must pass, the merge's own (the engine passes MergeConfig's
+// icp_min_inlier_ratio, min_horizontal_observability and icp_max_point_range_m): an argument of their own
+// so that no field of OverlapRefinementConfig is silently replaced (before session 9 these three lived in
+// that config and the engine overwrote them).
+struct RefinementGates {
   double min_inlier_ratio = 0.5;
   double min_horizontal_observability = 0.3;
   double max_point_range_m = 25.0;  // points farther from their own sensor are left out (as at the merge)
@@ -75,7 +81,8 @@ struct RefinementResult {
 
 // stages / icp: the ICP schedule and settings (the engine passes those of its merge ICP).
 RefinementResult refine_overlap(const Eigen::Isometry3d& current_T_Aa_Ab, const std::vector<OverlapPairInput>& pairs,
-                                const OverlapRefinementConfig& config, const std::vector<registration::IcpStage>& stages,
+                                const OverlapRefinementConfig& config, const RefinementGates& gates,
+                                const std::vector<registration::IcpStage>& stages,
                                 const registration::IcpConfig& icp);
 
 }  // namespace muitare::server::merge

@@ -66,7 +66,7 @@ double rot_err_deg(const Eigen::Isometry3d& a, const Eigen::Isometry3d& b) {
 TEST(OverlapRefinement, ADriftedTransformIsCorrected) {
   const Overlap o = room_overlap(cluttered_room(), 6, 4.0, 3.0, 8.0);
   const Eigen::Isometry3d drifted = o.truth * planar(0.35, -0.25, 0.03);  // 0.43 m, 1.7 deg off
-  const auto r = refine_overlap(drifted, o.pairs(drifted), OverlapRefinementConfig{}, stages(), registration::IcpConfig{});
+  const auto r = refine_overlap(drifted, o.pairs(drifted), OverlapRefinementConfig{}, RefinementGates{}, stages(), registration::IcpConfig{});
   ASSERT_TRUE(r.accepted()) << to_string(r.verdict) << " inliers " << r.icp.inlier_ratio;
   EXPECT_EQ(r.pairs_agreeing, 6);
   EXPECT_EQ(r.keyframes_used, 6);
@@ -89,8 +89,8 @@ TEST(OverlapRefinement, APairThatDisagreesWithTCannotDragIt) {
   const Eigen::Isometry3d T_Aa_Sa_bad = planar(16.0, 2.0, 1.0, 0.5);
   const auto pts_a_bad = test::scan(room, T_Aa_Sa_bad, lidar, rng);
   for (int k = 0; k < 3; ++k) pairs.push_back({&T_Aa_Sa_bad, &pts_a_bad, &T_Ab_Sb_bad, &pts_bad, good * planar(12.0, 0, 0.5)});
-  const auto with_bad = refine_overlap(good, pairs, OverlapRefinementConfig{}, stages(), registration::IcpConfig{});
-  const auto without = refine_overlap(good, o.pairs(good), OverlapRefinementConfig{}, stages(), registration::IcpConfig{});
+  const auto with_bad = refine_overlap(good, pairs, OverlapRefinementConfig{}, RefinementGates{}, stages(), registration::IcpConfig{});
+  const auto without = refine_overlap(good, o.pairs(good), OverlapRefinementConfig{}, RefinementGates{}, stages(), registration::IcpConfig{});
   ASSERT_TRUE(with_bad.accepted()) << to_string(with_bad.verdict);
   ASSERT_TRUE(without.accepted());
   EXPECT_EQ(with_bad.pairs_agreeing, 6);  // the three false pairs are left out
@@ -100,7 +100,7 @@ TEST(OverlapRefinement, APairThatDisagreesWithTCannotDragIt) {
   OverlapRefinementConfig lax;
   lax.pair_agreement_m = 1e9;
   lax.pair_agreement_rad = 1e9;
-  const auto let_in = refine_overlap(good, pairs, lax, stages(), registration::IcpConfig{});
+  const auto let_in = refine_overlap(good, pairs, lax, RefinementGates{}, stages(), registration::IcpConfig{});
   EXPECT_EQ(let_in.pairs_agreeing, 9);
   EXPECT_GT(let_in.keyframes_used, 6);
 }
@@ -110,7 +110,7 @@ TEST(OverlapRefinement, ACorrectionTooLargeForARefinementIsRefused) {
   const Eigen::Isometry3d off = o.truth * planar(0.6, 0.4, 0.06);  // 0.72 m, 3.4 deg
   OverlapRefinementConfig cfg;
   cfg.max_translation_m = 0.3;
-  const auto r = refine_overlap(off, o.pairs(off), cfg, stages(), registration::IcpConfig{});
+  const auto r = refine_overlap(off, o.pairs(off), cfg, RefinementGates{}, stages(), registration::IcpConfig{});
   EXPECT_FALSE(r.accepted());
   EXPECT_TRUE(r.verdict == RefinementVerdict::kTooLargeChange || r.verdict == RefinementVerdict::kIcpFailed) << to_string(r.verdict);
   EXPECT_LT(trans_err(r.T_Aa_Ab, off), 1e-12);  // the current T is kept
@@ -122,7 +122,7 @@ TEST(OverlapRefinement, AnUnobservableOverlapIsRefused) {
   corridor.add(-200, 2.0, 200, 2.2, 3.0);
   const Overlap o = room_overlap(corridor, 4, 0.0, 2.0, 0.0);
   const Eigen::Isometry3d T = o.truth * planar(0.1, 0.0, 0.0);
-  const auto r = refine_overlap(T, o.pairs(T), OverlapRefinementConfig{}, stages(), registration::IcpConfig{});
+  const auto r = refine_overlap(T, o.pairs(T), OverlapRefinementConfig{}, RefinementGates{}, stages(), registration::IcpConfig{});
   EXPECT_FALSE(r.accepted());
   EXPECT_TRUE(r.verdict == RefinementVerdict::kUnobservable || r.verdict == RefinementVerdict::kIcpFailed) << to_string(r.verdict);
   EXPECT_LT(trans_err(r.T_Aa_Ab, T), 1e-12);
@@ -130,20 +130,20 @@ TEST(OverlapRefinement, AnUnobservableOverlapIsRefused) {
 
 TEST(OverlapRefinement, HostileInputIsRefusedWithoutACrash) {
   const Eigen::Isometry3d T = planar(1, 2, 0.3);
-  EXPECT_EQ(refine_overlap(T, {}, OverlapRefinementConfig{}, stages(), registration::IcpConfig{}).verdict, RefinementVerdict::kTooFewPairs);
+  EXPECT_EQ(refine_overlap(T, {}, OverlapRefinementConfig{}, RefinementGates{}, stages(), registration::IcpConfig{}).verdict, RefinementVerdict::kTooFewPairs);
   std::vector<OverlapPairInput> nulls(5);  // null pointers
-  EXPECT_EQ(refine_overlap(T, nulls, OverlapRefinementConfig{}, stages(), registration::IcpConfig{}).verdict, RefinementVerdict::kTooFewPairs);
+  EXPECT_EQ(refine_overlap(T, nulls, OverlapRefinementConfig{}, RefinementGates{}, stages(), registration::IcpConfig{}).verdict, RefinementVerdict::kTooFewPairs);
   const Eigen::Isometry3d I = Eigen::Isometry3d::Identity();
   const std::vector<Eigen::Vector3f> empty;
   std::vector<Eigen::Vector3f> nan_pts(100, Eigen::Vector3f::Constant(std::numeric_limits<float>::quiet_NaN()));
   std::vector<OverlapPairInput> junk = {{&I, &empty, &I, &empty, T}, {&I, &nan_pts, &I, &nan_pts, T}, {&I, &nan_pts, &I, &empty, T}};
-  const auto r = refine_overlap(T, junk, OverlapRefinementConfig{}, stages(), registration::IcpConfig{});
+  const auto r = refine_overlap(T, junk, OverlapRefinementConfig{}, RefinementGates{}, stages(), registration::IcpConfig{});
   EXPECT_FALSE(r.accepted());
   EXPECT_LT(trans_err(r.T_Aa_Ab, T), 1e-12);
   OverlapRefinementConfig zero;
   zero.max_keyframes = 0;  // clamped to 2, not a division by zero
   const Overlap o = room_overlap(cluttered_room(), 3, 4.0, 3.0, 8.0);
-  EXPECT_LE(refine_overlap(o.truth, o.pairs(o.truth), zero, stages(), registration::IcpConfig{}).keyframes_used, 2);
+  EXPECT_LE(refine_overlap(o.truth, o.pairs(o.truth), zero, RefinementGates{}, stages(), registration::IcpConfig{}).keyframes_used, 2);
 }
 
 TEST(SubmapGraph, AnUpdatedEdgeMovesTheMembersThatHangOnIt) {
