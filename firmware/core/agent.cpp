@@ -79,6 +79,7 @@ Status Agent::init(const AgentConfig& cfg, TimeUs now) {
       static_cast<size_t>(cfg.link.points_per_chunk) * protocol::kMaxChunksPerKeyframe < config::kMaxKeyframePoints ||
       cfg.link.burst_bytes < protocol::keyframe_chunk_bytes(cfg.link.points_per_chunk) ||
       cfg.link.heartbeat_period_us == 0 || cfg.link.isotp_n_bs_us < 1000 ||
+      (cfg.link.keyframe_stream && cfg.link.stream_frames_per_period == 0) ||
       (cfg.link.chunk_resend_rounds > 0 && cfg.link.chunk_ack_timeout_us < 1000) || !(cfg.keyframe.min_distance_m >= 0.0f) ||
       !(cfg.keyframe.min_rotation_rad >= 0.0f))
     return Status::kInvalidArgument;
@@ -201,6 +202,7 @@ void Agent::on_end_of_scan(TimeUs stamp) {
     have_keyframe_stamp_ = true;
     KeyframeRecord& r = outbox_.reserve(k);
     r.points_per_chunk = cfg_.link.points_per_chunk;
+    r.stream = cfg_.link.keyframe_stream && cfg_.link.can_fd;
     r.id = next_keyframe_id_++;
     r.stamp_us = stamp;
     r.T_A_S = compose(T_A_B_, cfg_.T_base_sensor);
@@ -583,23 +585,35 @@ void Agent::run_keyframe(TimeUs now) {
   bucket_.refill(now);
   KeyframeCounters& k = counters_.keyframe;
   outbox_.expire(now, resend_, k);
-  const ChunkPick pick = link_.chunk_slot_free() ? outbox_.pick(now, resend_) : ChunkPick{};
-  if (pick) {
-    const size_t bytes = ServerLink::chunk_bytes(*pick.kf, pick.index);
-    if (bucket_.try_take(static_cast<uint32_t>(bytes))) {
-      const Result<size_t> sent = link_.send_keyframe_chunk(*pick.kf, pick.index, now);
-      if (sent.ok()) {
-        k.bytes_sent += static_cast<uint32_t>(*sent);
-        outbox_.chunk_sent(pick, now, k);
-      } else {
-        outbox_.chunk_failed(pick, k);
-      }
-      outbox_.expire(now, resend_, k);  // a keyframe done with its first pass leaves now if nothing is re-sent
-    } else {
-      ++k.waits_for_tokens;
-    }
+  // An ISO-TP chunk is one transfer at a time; stream frames stand alone, so several go per period.
+  const bool stream = cfg_.link.keyframe_stream && cfg_.link.can_fd;
+  const unsigned sends = stream ? cfg_.link.stream_frames_per_period : 1u;
+  for (unsigned s = 0; s < sends && send_next_chunk(now, stream); ++s) {
   }
   link_.transmit(port_, now, counters_.link);
+}
+
+bool Agent::send_next_chunk(TimeUs now, bool stream) {
+  KeyframeCounters& k = counters_.keyframe;
+  const ChunkPick pick = stream || link_.chunk_slot_free() ? outbox_.pick(now, resend_) : ChunkPick{};
+  if (!pick) return false;
+  const size_t bytes = ServerLink::chunk_bytes(*pick.kf, pick.index);
+  if (!bucket_.try_take(static_cast<uint32_t>(bytes))) {
+    ++k.waits_for_tokens;
+    return false;
+  }
+  const Result<size_t> sent = pick.kf->stream ? link_.send_keyframe_frame(port_, *pick.kf, pick.index, counters_.link)
+                                              : link_.send_keyframe_chunk(*pick.kf, pick.index, now);
+  if (sent.ok()) {
+    k.bytes_sent += static_cast<uint32_t>(*sent);
+    outbox_.chunk_sent(pick, now, k);
+  } else if (sent.status() == Status::kBusy) {
+    return false;  // the bus queue is full: the chunk stays due (its tokens are spent, as a lost frame's)
+  } else {
+    outbox_.chunk_failed(pick, k);
+  }
+  outbox_.expire(now, resend_, k);  // a keyframe done with its first pass leaves now if nothing is re-sent
+  return true;
 }
 
 }  // namespace muitare::firmware

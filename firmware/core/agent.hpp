@@ -134,6 +134,7 @@ class Agent {
   void run_link(TimeUs now);
   void run_control(TimeUs now);
   void run_keyframe(TimeUs now);
+  bool send_next_chunk(TimeUs now, bool stream);  // false: nothing (more) to send this period
   void handle_command(const protocol::ControlCommand& cmd, TimeUs now);
   void handle_path(const protocol::Path& path, TimeUs now);
   void handle_keyframe_acks();

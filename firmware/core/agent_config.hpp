@@ -52,6 +52,13 @@ struct LinkConfig {
   // chunk waits for one flow-control round trip, so 26 small chunks per keyframe instead of 7 slow
   // the stream (keyframes pushed out of the queue, partial keyframes, fewer merges: docs/faults.md).
   uint16_t points_per_chunk = config::kPointsPerChunk;
+  // Keyframes as single CAN FD frames (shared/protocol/keyframe_stream.hpp: a head frame and data
+  // frames of 9 points, each acknowledged and re-sent on its own) instead of ISO-TP chunks of
+  // points_per_chunk points. CAN FD only: on classic CAN the ISO-TP chunks are used whatever this says.
+  // Needs a server that reads the stream (this project's, since session 9).
+  bool keyframe_stream = false;
+  // Stream frames handed to the bus per keyframe period at most (the token bucket still paces them).
+  uint8_t stream_frames_per_period = 8;
   // Chunk re-send (docs/faults.md), active once the server acknowledges chunks (KeyframeAck): a round
   // re-sends every unacknowledged chunk of a keyframe this long after its last chunk went out (the
   // server acknowledges within its step), at most chunk_resend_rounds rounds per keyframe (0 = never),

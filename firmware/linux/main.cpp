@@ -4,6 +4,7 @@
 //                 [--auto-start] [--watchdog-ms MS] [--bandwidth BYTES_PER_S] [--duration-s S]
 //                 [--stats-s S] [--lidar vlp16:[ADDR:]PORT|none] [--lidar-mount inverted|upright]
 //                 [--lidar-xyz X,Y,Z] [--keyframe-cm CM] [--safety on|off] [--can-filter on|off]
+//                 [--keyframe-transport isotp|stream]
 //
 // The server link and (with --drive can) the drive controller node share the bus: velocity commands
 // go to node 0x40+N, its WheelOdometry and Attitude (the drive board's IMU) are fused into the 3D
@@ -18,6 +19,9 @@
 // then drops the other agents' keyframe streams and drives before they reach the process (no wake-up, no
 // read per frame: in the QEMU VM that was most of an agent's CPU, docs/hil.md "Session 8"); the core
 // ignored those frames anyway (LinkCounters::frames_rx_ignored). off: every frame, as before.
+// --keyframe-transport stream sends keyframes as single CAN FD frames, each acknowledged and re-sent on
+// its own (shared/protocol/keyframe_stream.hpp; a muitare-server of session 9 or later reads both);
+// isotp (the default) as ISO-TP chunks.
 // Runs until SIGINT/SIGTERM or --duration-s; prints a counter line to stderr every --stats-s.
 #include <csignal>
 #include <cstdio>
@@ -74,7 +78,7 @@ int usage(const char* why) {
                "                     [--auto-start] [--watchdog-ms MS] [--bandwidth B_PER_S] [--duration-s S]\n"
                "                     [--stats-s S] [--lidar vlp16:[ADDR:]PORT|none]\n"
                "                     [--lidar-mount inverted|upright] [--lidar-xyz X,Y,Z] [--keyframe-cm CM]\n"
-               "                     [--safety on|off] [--can-filter on|off]\n",
+               "                     [--safety on|off] [--can-filter on|off] [--keyframe-transport isotp|stream]\n",
                why);
   return 2;
 }
@@ -109,7 +113,7 @@ int main(int argc, char** argv) {
   std::string bus;
   unsigned long node = 0, session = 0, watchdog_ms = 1000, bandwidth = 20000, duration_s = 0, stats_s = 5;
   unsigned long keyframe_cm = 0;  // 0: the firmware's default keyframe spacing
-  bool auto_start = false, can_drive = true, safety = false, can_filter = true;
+  bool auto_start = false, can_drive = true, safety = false, can_filter = true, keyframe_stream = false;
   std::string lidar_endpoint;  // empty: no lidar
   sensor::Vlp16ScanAssembler::Config lidar_cfg;
   lidar_cfg.mount = sensor::vlp16::Mount::kInverted;
@@ -173,6 +177,10 @@ int main(int argc, char** argv) {
       can_filter = std::string(v) == "on";
       if (!can_filter && std::string(v) != "off") return usage("--can-filter takes on or off");
       ++i;
+    } else if (a == "--keyframe-transport" && v != nullptr) {
+      keyframe_stream = std::string(v) == "stream";
+      if (!keyframe_stream && std::string(v) != "isotp") return usage("--keyframe-transport takes isotp or stream");
+      ++i;
     } else if (a == "--keyframe-cm") {
       if (!need(1000, keyframe_cm) || keyframe_cm < 10) return usage("--keyframe-cm takes 10..1000 (centimetres)");
     } else {
@@ -204,6 +212,7 @@ int main(int argc, char** argv) {
   cfg.link.bandwidth_bytes_per_s = static_cast<uint32_t>(bandwidth);
   if (keyframe_cm > 0) cfg.keyframe.min_distance_m = static_cast<float>(keyframe_cm) * 0.01f;
   cfg.safety.enabled = safety;
+  cfg.link.keyframe_stream = keyframe_stream;
   cfg.T_base_sensor.t = lidar_xyz;  // the rotation of the mount is the decoder's (lidar_cfg.mount)
   const TimeUs start = bus::monotonic_now_us();
   if (agent->init(cfg, start) != Status::kOk) {
@@ -224,9 +233,9 @@ int main(int argc, char** argv) {
   }
   std::signal(SIGINT, on_signal);
   std::signal(SIGTERM, on_signal);
-  std::fprintf(stderr, "muitare-agent: node %lu session %lu on %s (%s), drive %s, safety %s, lidar %s%s%s\n", node,
+  std::fprintf(stderr, "muitare-agent: node %lu session %lu on %s (%s), drive %s, safety %s, keyframes %s, lidar %s%s%s\n", node,
                session, bus.c_str(), can_filter ? "filtered: server and own drive" : "every frame",
-               can_drive ? "can" : "none", safety ? "on" : "off", lidar != nullptr ? "vlp16:" : "none",
+               can_drive ? "can" : "none", safety ? "on" : "off", keyframe_stream ? "stream" : "isotp", lidar != nullptr ? "vlp16:" : "none",
                lidar != nullptr ? lidar_endpoint.c_str() : "",
                lidar == nullptr ? "" : lidar_cfg.mount == sensor::vlp16::Mount::kInverted ? " (inverted)" : " (upright)");
 

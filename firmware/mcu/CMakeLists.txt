@@ -34,7 +34,7 @@ set(CORE
   ${ROOT}/firmware/core/scan/voxel_downsampler.cpp
   ${ROOT}/firmware/core/sched/scheduler.cpp
   ${ROOT}/firmware/golden/golden_scenario.cpp)
-file(GLOB PROTOCOL ${ROOT}/shared/protocol/*.cpp)
+file(GLOB PROTOCOL CONFIGURE_DEPENDS ${ROOT}/shared/protocol/*.cpp)
 list(FILTER PROTOCOL EXCLUDE REGEX "describe\\.cpp$")  # human-readable dumps: host tools only
 
 add_executable(muitare-mcu.elf

@@ -23,6 +23,7 @@ void ServerLink::poll(TimeUs now) {
   can::Frame f;
   TimeUs stamp = 0;
   while (port_.receive(f, &stamp) == can::ReceiveResult::kFrame) handle_frame(f, now);
+  send_stream_acks(now);
 
   endpoint_->step(now, port_);
   proto::isotp::RxMessage msg;
@@ -128,9 +129,39 @@ void ServerLink::handle_frame(const can::Frame& f, TimeUs now) {
       }
       break;
     }
+    case proto::MsgType::kKeyframeHead:
+    case proto::MsgType::kKeyframeData:
+      if (!proto::is_agent(id.src)) {
+        ++counters_.unknown_sender;
+        break;
+      }
+      stream_.add(f, [&](const proto::KeyframeChunkView& chunk) {
+        const auto receipt = assembler_.add(chunk, now_s);
+        if (!receipt || !config_.acknowledge_chunks) return;
+        stream_acks_[{receipt->agent, receipt->session, receipt->keyframe_id, receipt->window}] = receipt->done;
+      });
+      break;
     default:
       ++counters_.frames_foreign;
   }
+}
+
+void ServerLink::send_keyframe_ack(const ChunkReceipt& receipt, TimeUs now) {
+  proto::KeyframeAck ack;
+  ack.session = receipt.session;
+  ack.keyframe_id = receipt.keyframe_id;
+  ack.window = receipt.window;
+  ack.done = receipt.done;
+  if (port_.send(proto::encode(ack, proto::kServerNode, receipt.agent), now) == can::SendResult::kSent)
+    ++counters_.keyframe_acks_sent;
+}
+
+void ServerLink::send_stream_acks(TimeUs now) {
+  for (const auto& [key, done] : stream_acks_) {
+    const auto& [agent, session, keyframe_id, window] = key;
+    send_keyframe_ack(ChunkReceipt{agent, session, keyframe_id, window, done}, now);
+  }
+  stream_acks_.clear();
 }
 
 void ServerLink::handle_payload(AgentId agent, const uint8_t* data, size_t len, TimeUs now) {
@@ -146,14 +177,7 @@ void ServerLink::handle_payload(AgentId agent, const uint8_t* data, size_t len, 
     return;
   }
   const auto receipt = assembler_.add(view, now_s);
-  if (!receipt || !config_.acknowledge_chunks) return;
-  proto::KeyframeAck ack;
-  ack.session = receipt->session;
-  ack.keyframe_id = receipt->keyframe_id;
-  ack.window = receipt->window;
-  ack.done = receipt->done;
-  if (port_.send(proto::encode(ack, proto::kServerNode, agent), now) == can::SendResult::kSent)
-    ++counters_.keyframe_acks_sent;
+  if (receipt && config_.acknowledge_chunks) send_keyframe_ack(*receipt, now);
 }
 
 void ServerLink::send_path(AgentId agent, proto::Path path) {

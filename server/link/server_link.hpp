@@ -7,10 +7,12 @@
 #include <map>
 #include <memory>
 #include <optional>
+#include <tuple>
 #include <vector>
 
 #include "server/link/agent_registry.hpp"
 #include "server/link/keyframe_assembler.hpp"
+#include "server/link/keyframe_stream_receiver.hpp"
 #include "server/link/path_delivery.hpp"
 #include "shared/can/can_port.hpp"
 #include "shared/protocol/isotp.hpp"
@@ -52,7 +54,7 @@ struct LinkCounters {
   uint64_t acks_received = 0;
   uint64_t command_acks = 0;        // acks of control commands (any verdict)
   uint64_t acks_sent = 0;           // one per heartbeat: feeds the agent's watchdog
-  uint64_t keyframe_acks_sent = 0;  // KeyframeAck frames, one per keyframe chunk received
+  uint64_t keyframe_acks_sent = 0;  // KeyframeAck frames: one per ISO-TP chunk, one per window and poll for stream frames
   uint64_t paths_blocked = 0;       // PathEvent kBlocked: an agent's safety layer gave a path up
 };
 
@@ -85,6 +87,7 @@ class ServerLink {
   const AgentRegistry& registry() const { return registry_; }
   const LinkCounters& counters() const { return counters_; }
   const AssemblerCounters& assembler_counters() const { return assembler_.counters(); }
+  const StreamCounters& stream_counters() const { return stream_.counters(); }
   const protocol::isotp::Counters& isotp_counters() const { return endpoint_->counters(); }
   // Path acknowledgements and re-sends, summed over agents.
   PathDeliveryCounters path_delivery() const;
@@ -94,12 +97,17 @@ class ServerLink {
  private:
   void handle_frame(const can::Frame& f, TimeUs now);
   void handle_payload(AgentId agent, const uint8_t* data, size_t len, TimeUs now);
+  void send_keyframe_ack(const ChunkReceipt& receipt, TimeUs now);
+  void send_stream_acks(TimeUs now);
 
   can::Port& port_;
   LinkConfig config_;
   std::unique_ptr<protocol::isotp::Endpoint<protocol::kMaxAgents, 16384, protocol::kMaxPathBytes>> endpoint_;
   AgentRegistry registry_;
   KeyframeAssembler assembler_;
+  KeyframeStreamReceiver stream_;
+  // Stream frames are acknowledged once per window and poll (the receipt is cumulative), not per frame.
+  std::map<std::tuple<AgentId, uint16_t, uint32_t, uint8_t>, uint8_t> stream_acks_;
   std::vector<Keyframe> keyframes_;
   std::vector<PathBlocked> blocked_paths_;  // bounded by the caller taking them every step
   void send_due_paths(TimeUs now);

@@ -6,6 +6,7 @@ add_library(muitare_protocol STATIC
   describe.cpp
   isotp.cpp
   keyframe_codec.cpp
+  keyframe_stream.cpp
   path_codec.cpp)
 target_link_libraries(muitare_protocol PUBLIC muitare_shared_core)
 muitare_embedded(muitare_protocol)

@@ -2,6 +2,7 @@
 #include <cstdarg>
 #include <cstdio>
 
+#include "shared/protocol/keyframe_stream.hpp"
 #include "shared/protocol/messages.hpp"
 
 namespace muitare::protocol {
@@ -166,6 +167,19 @@ size_t describe_frame(const can::Frame& f, char* out, size_t cap) {
                       static_cast<double>(m.pitch_rad), static_cast<double>(m.yaw_rate_rps),
                       static_cast<unsigned>(m.stamp_ms));
       break;
+    }
+    case MsgType::kKeyframeHead:
+    case MsgType::kKeyframeData: {
+      KeyframeStreamFrame m;
+      if ((s = decode_keyframe_stream(f, m)) != Status::kOk) break;
+      const KeyframeChunkHeader& h = m.chunk.header;
+      if (m.head)
+        return append(out, cap, n, " session=%u keyframe=%lu chunks=%u points=%u stamp_us=%llu", static_cast<unsigned>(h.session),
+                      static_cast<unsigned long>(h.keyframe_id), static_cast<unsigned>(h.chunk_count),
+                      static_cast<unsigned>(m.total_points), static_cast<unsigned long long>(h.stamp_us));
+      return append(out, cap, n, " session=%u keyframe=%lu chunk=%u points=%u", static_cast<unsigned>(h.session),
+                    static_cast<unsigned long>(h.keyframe_id), static_cast<unsigned>(h.chunk_index),
+                    static_cast<unsigned>(m.chunk.point_count));
     }
     case MsgType::kIsoTpPhysical:
     case MsgType::kIsoTpFunctional:

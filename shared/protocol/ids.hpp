@@ -53,6 +53,9 @@ enum class MsgType : uint8_t {
   kAck = 0x12,              // any -> any, acknowledgement or error report
   kKeyframeAck = 0x13,      // server -> agent, which chunks of a keyframe it needs no more
   kPathEvent = 0x14,        // agent -> server, what became of a path (session 6: blocked)
+  // 64-byte CAN FD frames of the keyframe stream (session 9, keyframe_stream.hpp), agent -> server.
+  kKeyframeHead = 0x15,     // a keyframe's pose, stamp and frame count (its chunk 0)
+  kKeyframeData = 0x16,     // up to 9 of its points (chunk 1..)
   kControlCommand = 0x20,   // server -> agent (or broadcast): start/stop/e-stop/return-home
   kVelocityCommand = 0x30,  // agent -> its drive
   kWheelOdometry = 0x31,    // drive -> its agent

@@ -327,6 +327,8 @@ const char* message_name(MsgType type) {
     case MsgType::kWheelOdometry: return "WheelOdometry";
     case MsgType::kDriveStatus: return "DriveStatus";
     case MsgType::kAttitude: return "Attitude";
+    case MsgType::kKeyframeHead: return "KeyframeHead";
+    case MsgType::kKeyframeData: return "KeyframeData";
     case MsgType::kIsoTpPhysical: return "IsoTp";
     case MsgType::kIsoTpFunctional: return "IsoTpFunctional";
   }

@@ -20,7 +20,7 @@ void usage() {
                "             [--loss P] [--duplicate P] [--reorder P] [--reboot ROBOT@S]... [--bus-off START:DUR]...\n"
                "             [--candump FILE|report] [--scale F] [--placement random|far|near] [--lidar-columns C]\n"
                "             [--corrupt-paths P] [--stuck-after S] [--completion-rule cells|targets] [--safety on|off]\n"
-               "             [--name NAME] [--progress auto|off]\n"
+               "             [--keyframe-transport isotp|stream] [--name NAME] [--progress auto|off]\n"
                "             a full run: simulator, firmware and server over the in-process CAN bus\n"
                "  hil NAME --bus socketcan:IF|bus:NAME [--agents N] [--seed S] [--scale F] [--duration-s S]\n"
                "             [--lidar-port-base P] [--lidar-columns C] [--ground-truth FILE] [--picture PNG]\n"

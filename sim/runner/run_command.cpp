@@ -76,7 +76,7 @@ int run_command(int argc, char** argv) {
   const Flags flags(argc, argv,
                     {"strategy", "agents", "seed", "out", "name", "scale", "merge", "can", "time-cap", "bandwidth",
                      "loss", "duplicate", "reorder", "placement", "lidar-columns", "progress", "candump", "corrupt-paths", "stuck-after",
-                     "completion-rule", "safety"});
+                     "completion-rule", "safety", "keyframe-transport"});
   if (flags.positionals().size() != 1)
     throw UsageError("expects one SCENARIO (rooms, loop, campus-patch, campus, garage, mesh:<file>)");
   RunOptions o;
@@ -100,6 +100,10 @@ int run_command(int argc, char** argv) {
   const std::string can = flags.text("can", "fd");
   if (can != "fd" && can != "classic") throw UsageError("flag --can: 'fd' or 'classic'");
   o.classic_can = can == "classic";
+  const std::string transport = flags.text("keyframe-transport", "isotp");
+  if (transport != "isotp" && transport != "stream") throw UsageError("flag --keyframe-transport: 'isotp' or 'stream'");
+  if (transport == "stream" && o.classic_can) throw UsageError("flag --keyframe-transport stream needs CAN FD (--can fd)");
+  o.keyframe_stream = transport == "stream";
   o.out_dir = flags.text("out", "runs");
   o.name = flags.text("name", "");
   o.time_cap_s = flags.number("time-cap", 1800, 1, 36000);

@@ -56,6 +56,7 @@ struct RunOptions {
   double nominal_bitrate = 1e6;
   double data_bitrate = 5e6;
   uint32_t bandwidth_bytes_per_s = 40000;  // firmware keyframe budget per agent (token bucket)
+  bool keyframe_stream = false;  // keyframes as stream frames, not ISO-TP chunks (CAN FD; --keyframe-transport)
   bus::FaultConfig faults;
   std::vector<RebootFault> reboots;
   std::vector<BusOffFault> bus_offs;

@@ -209,6 +209,7 @@ struct SimRun::Impl {
       r.config.link.can_fd = !options.classic_can;
       r.config.safety.enabled = options.firmware_safety;
       r.config.link.bandwidth_bytes_per_s = options.bandwidth_bytes_per_s;
+      r.config.link.keyframe_stream = options.keyframe_stream;
       if (r.agent->init(r.config, 0) != Status::kOk) throw std::invalid_argument("firmware configuration rejected");
       for (const auto& f : options.reboots)
         if (f.robot == static_cast<int>(i)) r.reboot_times.push_back(f.time_s);
@@ -453,6 +454,12 @@ struct SimRun::Impl {
             {"server_chunks_missing", asm_c.chunks_missing},
             {"server_duplicate_chunks", asm_c.duplicate_chunks},
             {"server_isotp_failures", server->link().counters().isotp_failures},
+            // Session 9: the keyframe stream (--keyframe-transport stream; zeros otherwise).
+            {"keyframe_transport", options.keyframe_stream ? "stream" : "isotp"},
+            {"server_stream_frames", server->link().stream_counters().heads + server->link().stream_counters().data_frames},
+            {"server_stream_bad_frames", server->link().stream_counters().bad_frames},
+            {"server_stream_waited_for_head", server->link().stream_counters().waited_for_head},
+            {"server_stream_dropped_waiting", server->link().stream_counters().dropped_waiting},
             {"sessions_after_reboot", sessions_after_reboot},
             {"sessions_after_reboot_merged", merged_after_reboot},
             // Session 5: what the exchanges of docs/faults.md repeated (keys only added).

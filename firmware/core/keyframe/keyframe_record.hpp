@@ -12,6 +12,7 @@
 #include "firmware/config.hpp"
 #include "firmware/core/fw_math.hpp"
 #include "shared/core/geometry.hpp"
+#include "shared/protocol/keyframe_stream.hpp"
 
 namespace muitare::firmware {
 
@@ -29,6 +30,7 @@ struct KeyframeRecord {
   uint16_t count = 0;       // points
   uint16_t next_chunk = 0;  // chunks already handed to ISO-TP once (the first pass)
   uint16_t points_per_chunk = config::kPointsPerChunk;  // 1..kPointsPerChunk (LinkConfig)
+  bool stream = false;  // sent as stream frames: chunk 0 the head, chunk i >= 1 a 9-point data frame
   // Re-send state (KeyframeOutbox): which chunks the server said it needs no more (KeyframeAck), the
   // re-send rounds done, where the open round is, and when a chunk of this keyframe last went out.
   uint32_t done[8] = {};    // bit i of word i / 32: chunk i acknowledged (256 chunks at most)
@@ -40,6 +42,7 @@ struct KeyframeRecord {
   QuantizedPoint points[config::kMaxKeyframePoints];
 
   uint16_t chunk_count() const {
+    if (stream) return protocol::keyframe_stream_chunks_for(count);
     return static_cast<uint16_t>(count == 0 ? 1 : (count + points_per_chunk - 1) / points_per_chunk);
   }
   bool chunk_done(uint16_t i) const { return (done[i / 32] >> (i % 32)) & 1u; }

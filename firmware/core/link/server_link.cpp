@@ -3,6 +3,7 @@
 #include <new>
 
 #include "shared/protocol/keyframe_codec.hpp"
+#include "shared/protocol/keyframe_stream.hpp"
 #include "shared/protocol/payload_kind.hpp"
 
 namespace muitare::firmware {
@@ -13,6 +14,8 @@ static_assert(config::kIsoTpTxBytes >= protocol::keyframe_chunk_bytes(config::kP
 static_assert(config::kPointsPerChunk <= protocol::kMaxPointsPerChunk, "chunk larger than the protocol allows");
 static_assert(config::kMaxKeyframePoints <= config::kPointsPerChunk * protocol::kMaxChunksPerKeyframe,
               "keyframe needs more chunks than the protocol allows");
+static_assert(protocol::keyframe_stream_chunks_for(config::kMaxKeyframePoints) <= protocol::kMaxChunksPerKeyframe,
+              "a stream keyframe needs more frames than the protocol allows");
 
 ServerLink::ServerLink() : isotp_(1, protocol::isotp::Config{}) {}
 
@@ -117,6 +120,7 @@ void ServerLink::transmit(can::Port& port, TimeUs now, LinkCounters& c) {
 }
 
 size_t ServerLink::chunk_bytes(const KeyframeRecord& kf, uint16_t index) {
+  if (kf.stream) return protocol::kStreamFrameBytes;
   const size_t per = kf.points_per_chunk;
   const size_t first = static_cast<size_t>(index) * per;
   const size_t n = first >= kf.count ? 0 : (kf.count - first < per ? kf.count - first : per);
@@ -144,6 +148,41 @@ Result<size_t> ServerLink::send_keyframe_chunk(const KeyframeRecord& kf, uint16_
   const Status st = isotp_.send(protocol::kServerNode, chunk_buf_, *enc, now);
   if (st != Status::kOk) return st;
   return *enc;
+}
+
+Result<size_t> ServerLink::send_keyframe_frame(can::Port& port, const KeyframeRecord& kf, uint16_t index,
+                                               LinkCounters& c) {
+  Result<can::Frame> f = Status::kInvalidArgument;
+  if (index == 0) {
+    protocol::KeyframeChunkHeader h;
+    h.agent = node_;
+    h.session = session_;
+    h.keyframe_id = kf.id;
+    h.chunk_index = 0;
+    h.chunk_count = kf.chunk_count();
+    h.stamp_us = kf.stamp_us;
+    h.T_A_S = kf.T_A_S;
+    f = protocol::encode_keyframe_head(h, kf.count);
+  } else {
+    const size_t first = static_cast<size_t>(index - 1) * protocol::kStreamPointsPerFrame;
+    if (first >= kf.count) return Status::kInvalidArgument;
+    const size_t n = kf.count - first < protocol::kStreamPointsPerFrame ? kf.count - first : protocol::kStreamPointsPerFrame;
+    int16_t xyz[3 * protocol::kStreamPointsPerFrame];
+    for (size_t i = 0; i < n; ++i) {
+      const QuantizedPoint& q = kf.points[first + i];
+      xyz[3 * i] = q.x;
+      xyz[3 * i + 1] = q.y;
+      xyz[3 * i + 2] = q.z;
+    }
+    f = protocol::encode_keyframe_data(node_, session_, kf.id, index, xyz, n);
+  }
+  if (!f.ok()) return f.status();
+  if (port.send(*f, 0) != can::SendResult::kSent) {
+    ++c.tx_failures;
+    return Status::kBusy;
+  }
+  ++c.frames_tx;
+  return size_t{protocol::kStreamFrameBytes};
 }
 
 void ServerLink::send_heartbeat(can::Port& port, const protocol::Heartbeat& hb, TimeUs, LinkCounters& c) {

@@ -47,7 +47,11 @@ class ServerLink {
   // Encodes chunk `index` of `kf` and starts its ISO-TP transfer. Returns the message size in bytes
   // (the cost the bandwidth budget is charged) or the failure.
   Result<size_t> send_keyframe_chunk(const KeyframeRecord& kf, uint16_t index, TimeUs now);
-  // Size the next send_keyframe_chunk() would take, for the token bucket check.
+  // A stream keyframe (kf.stream): puts chunk `index` on the bus as one CAN FD frame (the head for 0,
+  // else up to 9 points). Returns the frame's payload size (the budget's cost), kBusy when the port
+  // refused it (nothing sent: the chunk stays due), or the encoder's failure.
+  Result<size_t> send_keyframe_frame(can::Port& port, const KeyframeRecord& kf, uint16_t index, LinkCounters& c);
+  // Size the next send_keyframe_chunk() / send_keyframe_frame() would take, for the token bucket check.
   static size_t chunk_bytes(const KeyframeRecord& kf, uint16_t index);
 
   void send_heartbeat(can::Port& port, const protocol::Heartbeat& hb, TimeUs now, LinkCounters& c);

@@ -235,7 +235,7 @@ struct ChunkDelivery {
 };
 
 ChunkDelivery deliver_keyframes(double loss, bool acknowledge, uint32_t seed, uint16_t points_per_chunk = 0,
-                                TimeUs n_bs_us = 0, int rounds = -1, TimeUs ack_timeout_us = 0) {
+                                TimeUs n_bs_us = 0, int rounds = -1, TimeUs ack_timeout_us = 0, bool stream = false) {
   bus::MemBusConfig bc;
   bc.faults.loss_probability = loss;
   bc.faults.seed = seed;
@@ -255,6 +255,7 @@ ChunkDelivery deliver_keyframes(double loss, bool acknowledge, uint32_t seed, ui
   if (n_bs_us != 0) cfg.link.isotp_n_bs_us = static_cast<uint32_t>(n_bs_us);
   if (rounds >= 0) cfg.link.chunk_resend_rounds = static_cast<uint8_t>(rounds);
   if (ack_timeout_us != 0) cfg.link.chunk_ack_timeout_us = ack_timeout_us;
+  cfg.link.keyframe_stream = stream;
   EXPECT_EQ(agent->init(cfg, 0), Status::kOk);
   const auto scan = box_room_scan();
   Pose3f pose;
@@ -328,17 +329,45 @@ TEST(FirmwareServerLink, LostKeyframeChunksAreResentUntilAcknowledged) {
   EXPECT_LE(ten_on.resent, 6u * 7u * 43u);
 }
 
+// The keyframe stream (session 9): every frame stands alone and is re-sent on its own, so at 10 %
+// frame loss (and even 20 %) nearly every keyframe arrives whole, where ISO-TP chunks of 160 points
+// deliver about half the points; and without loss it costs no more frames than the chunks.
+TEST(FirmwareServerLink, KeyframeStreamDeliversWholeKeyframesUnderLoss) {
+  const ChunkDelivery chunks_clean = deliver_keyframes(0.0, true, 3);
+  const ChunkDelivery clean = deliver_keyframes(0.0, true, 3, 0, 0, -1, 0, true);
+  EXPECT_DOUBLE_EQ(clean.points_share, 1.0);
+  EXPECT_DOUBLE_EQ(clean.complete_share, 1.0);
+  EXPECT_EQ(clean.resent, 0u);
+  EXPECT_LE(clean.frames, chunks_clean.frames * 103 / 100) << "head, acks and 9-point frames cost at most 3 % more";
+  const ChunkDelivery chunks_ten = deliver_keyframes(0.10, true, 3);
+  const ChunkDelivery ten = deliver_keyframes(0.10, true, 3, 0, 0, -1, 0, true);
+  EXPECT_GE(ten.points_share, 0.98) << "ISO-TP chunks: " << chunks_ten.points_share;
+  EXPECT_GE(ten.complete_share, 0.95);
+  EXPECT_LT(ten.frames, chunks_ten.frames) << "lost frames are re-sent alone, not their whole chunk";
+  EXPECT_TRUE(ten.in_order);
+  const ChunkDelivery twenty = deliver_keyframes(0.20, true, 4, 0, 0, -1, 0, true);
+  EXPECT_GE(twenty.points_share, 0.95);
+  // Against a server that does not acknowledge, every frame goes once (nothing is held for re-sends):
+  // a keyframe whose head is lost is lost whole, the others lose their lost frames' points (about
+  // 0.9 * 0.9 of the points).
+  const ChunkDelivery unacked = deliver_keyframes(0.10, false, 3, 0, 0, -1, 0, true);
+  EXPECT_EQ(unacked.resent, 0u);
+  EXPECT_GT(unacked.points_share, 0.65);
+  EXPECT_LT(unacked.points_share, 0.9);
+}
+
 TEST(FirmwareServerLink, MeasureChunkDelivery) {
   if (std::getenv("MUITARE_MEASURE_CHUNKS") == nullptr) GTEST_SKIP() << "set MUITARE_MEASURE_CHUNKS=1 to print the figures";
-  for (double loss : {0.0, 0.05, 0.10}) {
-    for (uint16_t ppc : {160, 120, 80}) {
+  for (double loss : {0.0, 0.05, 0.10, 0.20}) {
+    for (uint16_t ppc : {160, 120, 80, 0}) {  // 0: the keyframe stream
       for (TimeUs nbs : {250'000, 100'000, 50'000}) {
         for (int rounds : {0, 3, 6}) {
           for (TimeUs ack_us : {100'000, 50'000}) {
             if (rounds == 0 && ack_us != 100'000) continue;
+            if (ppc == 0 && nbs != 100'000) continue;  // the stream has no ISO-TP wait
             ChunkDelivery sum;
             for (uint32_t seed : {3u, 4u, 5u}) {
-              const ChunkDelivery d = deliver_keyframes(loss, rounds > 0, seed, ppc, nbs, rounds, ack_us);
+              const ChunkDelivery d = deliver_keyframes(loss, rounds > 0, seed, ppc, nbs, rounds, ack_us, ppc == 0);
               sum.points_share += d.points_share / 3;
               sum.complete_share += d.complete_share / 3;
               sum.frames += d.frames / 3;

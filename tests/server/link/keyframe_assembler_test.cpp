@@ -137,3 +137,76 @@ TEST(KeyframeAssembler, SessionsAreSeparate) {
 
 }  // namespace
 }  // namespace muitare::server
+
+// The keyframe stream's receiver (server/link/keyframe_stream_receiver.hpp).
+#include "server/link/keyframe_stream_receiver.hpp"
+
+namespace muitare::server {
+namespace {
+
+protocol::KeyframeChunkHeader stream_head(uint32_t id, uint16_t chunks) {
+  protocol::KeyframeChunkHeader h;
+  h.agent = 2;
+  h.session = 7;
+  h.keyframe_id = id;
+  h.chunk_count = chunks;
+  h.stamp_us = 1000 + id;
+  return h;
+}
+
+can::Frame stream_data(uint32_t id, uint16_t index) {
+  const int16_t xyz[3] = {static_cast<int16_t>(index), 0, 0};
+  return *protocol::encode_keyframe_data(2, 7, id, index, xyz, 1);
+}
+
+TEST(KeyframeStreamReceiver, DataBeforeItsHeadWaitsAndThenCompletesTheKeyframe) {
+  KeyframeStreamReceiver rx;
+  KeyframeAssembler assembler(2.0);
+  std::vector<uint16_t> emitted;
+  auto emit = [&](const protocol::KeyframeChunkView& c) {
+    emitted.push_back(c.header.chunk_index);
+    EXPECT_TRUE(assembler.add(c, 0.0).has_value());
+  };
+  rx.add(stream_data(5, 2), emit);
+  rx.add(stream_data(5, 1), emit);
+  EXPECT_TRUE(emitted.empty()) << "no head yet: nothing to say where the points are";
+  EXPECT_EQ(rx.waiting(), 2u);
+  rx.add(*protocol::encode_keyframe_head(stream_head(5, 3), 2), emit);
+  EXPECT_EQ(emitted, (std::vector<uint16_t>{0, 2, 1}));
+  EXPECT_EQ(rx.waiting(), 0u);
+  const auto ready = assembler.take_ready(0.0);
+  ASSERT_EQ(ready.size(), 1u);
+  EXPECT_EQ(ready[0].points_S.size(), 2u);
+  EXPECT_DOUBLE_EQ(ready[0].stamp_s, 1005e-6);
+  EXPECT_EQ(assembler.counters().keyframes_complete, 1u);
+}
+
+TEST(KeyframeStreamReceiver, HostileAndInconsistentFramesChangeNothing) {
+  KeyframeStreamReceiver rx(/*heads_kept=*/2, /*max_waiting=*/3);
+  int emitted = 0;
+  auto emit = [&](const protocol::KeyframeChunkView&) { ++emitted; };
+  rx.add(*protocol::encode_keyframe_head(stream_head(1, 2), 9), emit);
+  EXPECT_EQ(emitted, 1);
+  protocol::KeyframeChunkHeader other = stream_head(1, 3);  // the same keyframe claimed with another count
+  rx.add(*protocol::encode_keyframe_head(other, 9), emit);
+  EXPECT_EQ(rx.counters().inconsistent_heads, 1u);
+  rx.add(stream_data(1, 2), emit);  // beyond the head's 2 chunks
+  EXPECT_EQ(rx.counters().inconsistent_frames, 1u);
+  can::Frame bad = stream_data(1, 1);
+  bad.data[10] ^= 0x40;
+  rx.add(bad, emit);
+  EXPECT_EQ(rx.counters().bad_frames, 1u);
+  EXPECT_EQ(emitted, 1);
+  // A flood of data frames without heads fills the waiting room, then is dropped, counted.
+  for (uint16_t i = 1; i <= 10; ++i) rx.add(stream_data(50, i), emit);
+  EXPECT_EQ(rx.waiting(), 3u);
+  EXPECT_EQ(rx.counters().dropped_waiting, 7u);
+  // Heads far newer than the waiting keyframe: its frames will never be completed and go.
+  rx.add(*protocol::encode_keyframe_head(stream_head(60, 2), 9), emit);
+  EXPECT_EQ(rx.waiting(), 0u);
+  EXPECT_EQ(rx.counters().dropped_waiting, 10u);
+  EXPECT_EQ(emitted, 2);
+}
+
+}  // namespace
+}  // namespace muitare::server

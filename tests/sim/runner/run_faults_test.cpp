@@ -255,6 +255,39 @@ std::string obj_box(int& base, double x0, double y0, double x1, double y1, doubl
 
 // A 40 m x 40 m yard with a closed 6 m x 6 m pen of 3 m walls in its middle, the robot inside: the
 // explorable space is the yard, which it cannot reach. The run ends by itself and says why.
+// The keyframe stream (--keyframe-transport stream, session 9) at 10 % frame loss: every lost frame
+// is re-sent alone, so keyframes reach the server whole where ISO-TP chunks of the same run arrive
+// partial, and the rooms are still explored, with no corrupt path acted on.
+TEST(RunFaults, TheKeyframeStreamDeliversWholeKeyframesAtTenPercentLoss) {
+  auto run = [](bool stream) {
+    RunOptions o = small_run(stream ? "stream" : "isotp", 2, 60);
+    o.scenario.seed = 2;
+    o.oracle_merge = true;
+    o.keyframe_stream = stream;
+    o.faults.loss_probability = 0.1;
+    o.faults.seed = 2;
+    o.stuck.after_s = 40;
+    return run_simulation(o);
+  };
+  const RunOutcome iso = run(false), stream = run(true);
+  for (const auto& p : stream.problems) ADD_FAILURE() << p;
+  const auto& fi = iso.report.extra["fault_response"];
+  const auto& fs = stream.report.extra["fault_response"];
+  EXPECT_EQ(fs["keyframe_transport"], "stream");
+  EXPECT_EQ(fi["keyframe_transport"], "isotp");
+  EXPECT_GT(fs["server_stream_frames"].get<uint64_t>(), 1000u);
+  EXPECT_EQ(fs["server_stream_bad_frames"].get<uint64_t>(), 0u) << "loss drops frames, it does not corrupt them";
+  const uint64_t complete = fs["server_keyframes_complete"].get<uint64_t>();
+  EXPECT_GT(complete, 40u);
+  EXPECT_LE(fs["server_keyframes_partial"].get<uint64_t>(), complete / 50) << "ISO-TP: "
+      << fi["server_keyframes_partial"] << " partial, " << fi["server_keyframes_complete"] << " whole";
+  EXPECT_GT(fi["server_keyframes_partial"].get<uint64_t>(), fi["server_keyframes_complete"].get<uint64_t>())
+      << "the ISO-TP chunks lose keyframes at this loss (else this test shows nothing)";
+  EXPECT_EQ(fs["corrupt_paths_acted_on"].get<uint64_t>(), 0u);
+  const double explorable = stream.report.explorable_volume_m3.value_or(0);
+  EXPECT_GE(stream.report.explored_volume_m3.value_or(0), 0.9 * explorable);
+}
+
 TEST(RunFaults, AWalledInAgentIsReported) {
   std::string obj = "v 0 0 0\nv 40 0 0\nv 40 40 0\nv 0 40 0\nf 1 2 3\nf 1 3 4\n";
   int base = 4;
