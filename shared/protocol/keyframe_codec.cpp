@@ -12,20 +12,20 @@ namespace {
 
 bool finite(const Vec3f& v) { return std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z); }
 
-bool valid_pose(const Pose3f& p) {
+bool valid_header(const KeyframeChunkHeader& h) {
+  return is_agent(h.agent) && h.session != 0 && h.chunk_count >= 1 && h.chunk_count <= kMaxChunksPerKeyframe &&
+         h.chunk_index < h.chunk_count && valid_keyframe_pose(h.T_A_S);
+}
+
+}  // namespace
+
+bool valid_keyframe_pose(const Pose3f& p) {
   const Quatf& q = p.q;
   if (!finite(p.t) || !std::isfinite(q.w) || !std::isfinite(q.x) || !std::isfinite(q.y) || !std::isfinite(q.z))
     return false;
   const float n2 = q.w * q.w + q.x * q.x + q.y * q.y + q.z * q.z;
   return std::fabs(n2 - 1.0f) <= 2e-3f;  // |q| within 1e-3 of 1
 }
-
-bool valid_header(const KeyframeChunkHeader& h) {
-  return is_agent(h.agent) && h.session != 0 && h.chunk_count >= 1 && h.chunk_count <= kMaxChunksPerKeyframe &&
-         h.chunk_index < h.chunk_count && valid_pose(h.T_A_S);
-}
-
-}  // namespace
 
 Result<size_t> encode_keyframe_chunk(const KeyframeChunkHeader& h, const Vec3f* points_S, size_t n_points,
                                      uint8_t* out, size_t cap) {
@@ -50,13 +50,7 @@ Result<size_t> encode_keyframe_chunk(const KeyframeChunkHeader& h, const Vec3f* 
   wire::put_u16(out + 10, static_cast<uint16_t>(n_points));
   wire::put_u32(out + 12, h.keyframe_id);
   wire::put_u64(out + 16, h.stamp_us);
-  wire::put_f32(out + 24, h.T_A_S.t.x);
-  wire::put_f32(out + 28, h.T_A_S.t.y);
-  wire::put_f32(out + 32, h.T_A_S.t.z);
-  wire::put_f32(out + 36, h.T_A_S.q.w);
-  wire::put_f32(out + 40, h.T_A_S.q.x);
-  wire::put_f32(out + 44, h.T_A_S.q.y);
-  wire::put_f32(out + 48, h.T_A_S.q.z);
+  wire::put_pose(out + 24, h.T_A_S);
   uint8_t* p = out + kKeyframeHeaderBytes;
   for (size_t i = 0; i < n_points; ++i, p += 6) {
     wire::put_u16(p + 0, static_cast<uint16_t>(wire::quantize(points_S[i].x, kPointResolutionM, -32767, 32767)));
@@ -81,8 +75,7 @@ Status decode_keyframe_chunk(const uint8_t* data, size_t len, KeyframeChunkView&
   h.chunk_count = wire::get_u16(data + 8);
   h.keyframe_id = wire::get_u32(data + 12);
   h.stamp_us = wire::get_u64(data + 16);
-  h.T_A_S.t = {wire::get_f32(data + 24), wire::get_f32(data + 28), wire::get_f32(data + 32)};
-  h.T_A_S.q = {wire::get_f32(data + 36), wire::get_f32(data + 40), wire::get_f32(data + 44), wire::get_f32(data + 48)};
+  h.T_A_S = wire::get_pose(data + 24);
   if (data[3] != 0 || !valid_header(h)) return Status::kMalformed;
   // -32768 is never written (the encoder is symmetric), so seeing it means the bytes are not ours.
   const uint8_t* p = data + kKeyframeHeaderBytes;

@@ -58,6 +58,9 @@ struct KeyframeChunkHeader {
   Pose3f T_A_S;           // sensor pose in the agent frame A_i
 };
 
+// The pose rule of keyframes on the wire: finite, quaternion unit within 1e-3.
+bool valid_keyframe_pose(const Pose3f& p);
+
 // Writes one chunk of `n_points` points (sensor frame, metres) into out[0..cap). Returns the byte
 // count, or: kInvalidArgument (header fields out of their ranges, non-finite pose or point, quaternion
 // not unit within 1e-3), kOutOfRange (a point beyond kPointRangeM), kNoSpace (cap too small or

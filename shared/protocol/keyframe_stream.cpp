@@ -1,7 +1,5 @@
 #include "shared/protocol/keyframe_stream.hpp"
 
-#include <cmath>
-
 #include "shared/protocol/crc32.hpp"
 #include "shared/protocol/ids.hpp"
 #include "shared/protocol/messages.hpp"
@@ -13,15 +11,6 @@ namespace {
 constexpr size_t kHeadCrcAt = 60;
 constexpr size_t kDataCrcAt = 62;
 constexpr size_t kDataPointsAt = 8;
-
-bool valid_pose(const Pose3f& p) {
-  const Quatf& q = p.q;
-  if (!std::isfinite(p.t.x) || !std::isfinite(p.t.y) || !std::isfinite(p.t.z) || !std::isfinite(q.w) ||
-      !std::isfinite(q.x) || !std::isfinite(q.y) || !std::isfinite(q.z))
-    return false;
-  const float n2 = q.w * q.w + q.x * q.x + q.y * q.y + q.z * q.z;
-  return std::fabs(n2 - 1.0f) <= 2e-3f;  // |q| within 1e-3 of 1, as keyframe_codec
-}
 
 // CRC-32 over the agent's node id followed by bytes [0, n): binds a frame to its sender.
 uint32_t frame_crc(uint8_t agent, const uint8_t* data, size_t n) { return crc32(data, n, crc32(&agent, 1)); }
@@ -42,7 +31,7 @@ can::Frame stream_frame(MsgType type, uint8_t agent, const uint8_t* bytes) {
 Result<can::Frame> encode_keyframe_head(const KeyframeChunkHeader& h, uint16_t point_count) {
   if (!is_agent(h.agent) || h.session == 0 || h.chunk_index != 0 || h.chunk_count < 1 ||
       h.chunk_count > kMaxChunksPerKeyframe || point_count > kStreamPointsPerFrame * (h.chunk_count - 1u) ||
-      !valid_pose(h.T_A_S))
+      !valid_keyframe_pose(h.T_A_S))
     return Status::kInvalidArgument;
   uint8_t b[kStreamFrameBytes] = {};
   wire::put_u16(b + 0, h.session);
@@ -50,13 +39,7 @@ Result<can::Frame> encode_keyframe_head(const KeyframeChunkHeader& h, uint16_t p
   wire::put_u16(b + 6, h.chunk_count);
   wire::put_u16(b + 8, point_count);
   wire::put_u64(b + 10, h.stamp_us);
-  wire::put_f32(b + 18, h.T_A_S.t.x);
-  wire::put_f32(b + 22, h.T_A_S.t.y);
-  wire::put_f32(b + 26, h.T_A_S.t.z);
-  wire::put_f32(b + 30, h.T_A_S.q.w);
-  wire::put_f32(b + 34, h.T_A_S.q.x);
-  wire::put_f32(b + 38, h.T_A_S.q.y);
-  wire::put_f32(b + 42, h.T_A_S.q.z);
+  wire::put_pose(b + 18, h.T_A_S);
   wire::put_u32(b + kHeadCrcAt, frame_crc(h.agent, b, kHeadCrcAt));
   return stream_frame(MsgType::kKeyframeHead, h.agent, b);
 }
@@ -97,10 +80,9 @@ Status decode_keyframe_stream(const can::Frame& f, KeyframeStreamFrame& out) {
     h.chunk_count = wire::get_u16(b + 6);
     r.total_points = wire::get_u16(b + 8);
     h.stamp_us = wire::get_u64(b + 10);
-    h.T_A_S.t = {wire::get_f32(b + 18), wire::get_f32(b + 22), wire::get_f32(b + 26)};
-    h.T_A_S.q = {wire::get_f32(b + 30), wire::get_f32(b + 34), wire::get_f32(b + 38), wire::get_f32(b + 42)};
+    h.T_A_S = wire::get_pose(b + 18);
     if (h.session == 0 || h.chunk_count < 1 || h.chunk_count > kMaxChunksPerKeyframe ||
-        r.total_points > kStreamPointsPerFrame * (h.chunk_count - 1u) || !valid_pose(h.T_A_S) ||
+        r.total_points > kStreamPointsPerFrame * (h.chunk_count - 1u) || !valid_keyframe_pose(h.T_A_S) ||
         !all_zero(b + 46, kHeadCrcAt - 46))
       return Status::kMalformed;
   } else {
