@@ -479,11 +479,18 @@ struct MergeEngine::Impl {
     return check_free_space_both(scans_of(c.a), scans_of(c.b), c.T_Aa_Ab, cfg.free_space);
   }
 
-  // Ambiguity of T (mui-tare, at the merge decision): judged again once the overlap has grown by
-  // ambiguity_rejudge_new_pairs since the last judgement; true when the merge must wait.
+  bool ambiguity_judged() const {
+    return cfg.strategy == MergeStrategy::kMuiTare && cfg.turn_ambiguity.enabled;
+  }
+  // The last judgement still stands: made, and the overlap has not grown by ambiguity_rejudge_new_pairs since.
+  bool ambiguity_current(const Candidate& c) const {
+    return c.ambiguity_L >= 0 && c.L() - c.ambiguity_L < std::max(1, cfg.ambiguity_rejudge_new_pairs);
+  }
+  // Ambiguity of T (mui-tare, at the merge decision, right after free_space_refutes() judged the same T:
+  // its figures are T's own); judged again once the overlap has grown. True when the merge must wait.
   bool ambiguity_holds(Candidate& c) {
-    if (cfg.strategy != MergeStrategy::kMuiTare || !cfg.turn_ambiguity.enabled) return false;
-    if (c.ambiguity_L < 0 || c.L() - c.ambiguity_L >= std::max(1, cfg.ambiguity_rejudge_new_pairs)) {
+    if (!ambiguity_judged()) return false;
+    if (!ambiguity_current(c)) {
       c.ambiguity_L = c.L();
       std::vector<Eigen::Vector3f> src, tgt;
       overlap_clouds(c, cfg.merge_icp_max_keyframes, src, tgt);
@@ -491,7 +498,7 @@ struct MergeEngine::Impl {
       for (const size_t j : c.matched_b) centre += kf(c.b, j).position_A();
       if (!c.matched_b.empty()) centre /= static_cast<double>(c.matched_b.size());
       c.ambiguity = judge_ambiguity(src, tgt, scans_of(c.a), scans_of(c.b), c.T_Aa_Ab, centre, cfg.turn_ambiguity,
-                                    cfg.free_space, detection_icp_stages(), cfg.icp);
+                                    cfg.free_space, detection_icp_stages(), cfg.icp, &c.free_space);
       ++c.ambiguity_checks;
       ++stats.ambiguity_checks;
       if (c.ambiguity.ambiguous) ++stats.ambiguity_holds;
@@ -500,8 +507,7 @@ struct MergeEngine::Impl {
   }
   // Held as ambiguous at this overlap already: nothing new to judge until it grows.
   bool held_ambiguous(const Candidate& c) const {
-    return cfg.strategy == MergeStrategy::kMuiTare && cfg.turn_ambiguity.enabled && cfg.turn_ambiguity_gate &&
-           c.ambiguity.ambiguous && c.ambiguity_L >= 0 && c.L() - c.ambiguity_L < std::max(1, cfg.ambiguity_rejudge_new_pairs);
+    return ambiguity_judged() && cfg.turn_ambiguity_gate && c.ambiguity.ambiguous && ambiguity_current(c);
   }
   // Updates the candidate's free-space figures; true when they refute T.
   bool free_space_refutes(Candidate& c) const {
@@ -1208,11 +1214,10 @@ std::vector<CandidateView> MergeEngine::candidates() const {
     v.ambiguous = c.ambiguity.ambiguous;
     v.ambiguity_own_share = c.ambiguity.judged ? c.ambiguity.own.violation_share() : -1.0;
     v.ambiguity_best_competitor_share = c.ambiguity.judged ? c.ambiguity.best_competitor_share : -1.0;
-    for (size_t k = 0; k < c.ambiguity.competitors.size(); ++k) {
-      const auto& comp = c.ambiguity.competitors[k];
+    for (const auto& comp : c.ambiguity.competitors) {
       const auto e = cycle_error(comp.T_Aa_Ab, c.T_Aa_Ab);
       v.ambiguity_competitors.push_back(CandidateView::Competitor{
-          360.0 * static_cast<double>(k + 1) / std::max(2, impl_->cfg.turn_ambiguity.turns), comp.fits, comp.inlier_ratio,
+          comp.turn_deg, comp.fits, comp.inlier_ratio,
           comp.free_space.observed > 0 ? comp.free_space.violation_share() : -1.0, e.translation_m, e.rotation_rad * 180.0 / std::numbers::pi});
     }
     v.T_Aa_Ab_at_merge = c.state == CandidateState::kMerged ? c.T_at_merge : c.T_Aa_Ab;

@@ -4,29 +4,22 @@
 #include <cmath>
 #include <numbers>
 
+#include "server/merge/submap_graph.hpp"
+
 namespace muitare::server::merge {
-
-namespace {
-
-bool close(const Eigen::Isometry3d& A, const Eigen::Isometry3d& B, double t_m, double r_rad) {
-  const Eigen::Isometry3d D = A.inverse() * B;
-  const double angle = Eigen::AngleAxisd(D.rotation()).angle();
-  return D.translation().norm() <= t_m && std::abs(angle) <= r_rad;
-}
-
-}  // namespace
 
 AmbiguityResult judge_ambiguity(const std::vector<Eigen::Vector3f>& source_Ab, const std::vector<Eigen::Vector3f>& target_Aa,
                                 const std::vector<ScanRef>& scans_a, const std::vector<ScanRef>& scans_b,
                                 const Eigen::Isometry3d& T_Aa_Ab, const Eigen::Vector3d& centre_Ab,
                                 const AmbiguityConfig& config, const FreeSpaceConfig& free_space,
-                                const std::vector<registration::IcpStage>& stages, const registration::IcpConfig& icp) {
+                                const std::vector<registration::IcpStage>& stages, const registration::IcpConfig& icp,
+                                const FreeSpaceResult* own_free_space) {
   AmbiguityResult out;
   if (!config.enabled || config.turns < 2 || !T_Aa_Ab.matrix().allFinite() || !centre_Ab.allFinite() ||
       source_Ab.empty() || target_Aa.empty()) {
     return out;
   }
-  out.own = check_free_space_both(scans_a, scans_b, T_Aa_Ab, free_space);
+  out.own = own_free_space != nullptr ? *own_free_space : check_free_space_both(scans_a, scans_b, T_Aa_Ab, free_space);
   if (out.own.observed < config.min_observed) return out;
   out.judged = true;
   const double own_share = out.own.violation_share();
@@ -37,11 +30,13 @@ AmbiguityResult judge_ambiguity(const std::vector<Eigen::Vector3f>& source_Ab, c
     const Eigen::Isometry3d turn = Eigen::Translation3d(centre_Ab) * Eigen::AngleAxisd(angle, Eigen::Vector3d::UnitZ()) *
                                    Eigen::Translation3d(-centre_Ab);
     AmbiguityCompetitor comp;
+    comp.turn_deg = 360.0 * k / config.turns;
     const registration::IcpResult r = registration::align_coarse_to_fine(source_Ab, target_Aa, T_Aa_Ab * turn, stages, icp);
     comp.T_Aa_Ab = r.T_target_source;
     comp.inlier_ratio = r.inlier_ratio;
+    const CycleError from_T = cycle_error(T_Aa_Ab, r.T_target_source);  // a competitor moved back onto T is T
     if (r.converged && r.inlier_ratio >= config.min_inlier_ratio && r.T_target_source.matrix().allFinite() &&
-        !close(r.T_target_source, T_Aa_Ab, config.same_translation_m, config.same_rotation_rad)) {
+        !(from_T.translation_m <= config.same_translation_m && std::abs(from_T.rotation_rad) <= config.same_rotation_rad)) {
       comp.free_space = check_free_space_both(scans_a, scans_b, r.T_target_source, free_space);
       comp.fits = comp.free_space.observed >= config.min_observed;
     }

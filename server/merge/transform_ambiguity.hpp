@@ -37,6 +37,7 @@ struct AmbiguityConfig {
 };
 
 struct AmbiguityCompetitor {
+  double turn_deg = 0;  // the turn of T it started from
   Eigen::Isometry3d T_Aa_Ab = Eigen::Isometry3d::Identity();  // after its ICP
   bool fits = false;          // converged, inliers, observed enough, not T itself
   double inlier_ratio = 0;
@@ -53,11 +54,14 @@ struct AmbiguityResult {
 
 // source_Ab / target_Aa: the overlap's clouds (b's keyframes in A_b, a's in A_a), as the merge's ICP uses
 // them; scans_a / scans_b: everything each segment has scanned; centre_Ab: the overlap's centre in A_b
-// (b's overlap keyframes' mean position), the pivot of the turns.
+// (b's overlap keyframes' mean position), the pivot of the turns. own_free_space: T's own free-space
+// figures over the same scans when the caller has just computed them (the merge decision has), else
+// nullptr and they are computed here.
 AmbiguityResult judge_ambiguity(const std::vector<Eigen::Vector3f>& source_Ab, const std::vector<Eigen::Vector3f>& target_Aa,
                                 const std::vector<ScanRef>& scans_a, const std::vector<ScanRef>& scans_b,
                                 const Eigen::Isometry3d& T_Aa_Ab, const Eigen::Vector3d& centre_Ab,
                                 const AmbiguityConfig& config, const FreeSpaceConfig& free_space,
-                                const std::vector<registration::IcpStage>& stages, const registration::IcpConfig& icp);
+                                const std::vector<registration::IcpStage>& stages, const registration::IcpConfig& icp,
+                                const FreeSpaceResult* own_free_space = nullptr);
 
 }  // namespace muitare::server::merge
