@@ -99,7 +99,8 @@ Simulation::Simulation(const ScenarioConfig& config) : config_(config), impl_(st
     s.world.start_region = Eigen::Vector4d(region[0], region[1], region[2], region[3]);
   s.caster = std::make_unique<RayCaster>(s.world.mesh);
   s.free_space = std::make_unique<FreeSpaceGraph>(s.world, *s.caster);
-  const std::vector<StartPose> starts = choose_start_poses(s.world, *s.free_space, config, derive_seed(config.seed, 1, 0));
+  const std::vector<StartPose> starts =
+      choose_start_poses(s.world, *s.free_space, *s.caster, config, derive_seed(config.seed, 1, 0));  // the run's caster, not a second BVH
   s.physics = std::make_unique<PhysicsWorld>(s.world.mesh, config.vehicle, config.physics_dt_s);
   s.lidar = std::make_unique<SpinningLidar>(config.lidar);
   s.runner = std::make_unique<TwoLaneRunner>(config.parallel_lidar);
