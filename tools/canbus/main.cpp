@@ -104,9 +104,10 @@ int main(int argc, char** argv) {
                  static_cast<unsigned long long>(st.discarded), static_cast<unsigned long long>(st.malformed),
                  static_cast<unsigned long long>(st.clients_joined), static_cast<unsigned long long>(st.clients_left));
     for (const bus::BusClientStats& c : server->client_stats()) {
-      std::fprintf(stderr, "  client %llu: sent %llu, got %llu, discarded %llu, malformed %llu%s\n",
+      std::fprintf(stderr, "  client %llu: sent %llu, got %llu, filtered %llu, discarded %llu, malformed %llu%s\n",
                    static_cast<unsigned long long>(c.id), static_cast<unsigned long long>(c.frames_in),
-                   static_cast<unsigned long long>(c.frames_out), static_cast<unsigned long long>(c.discarded),
+                   static_cast<unsigned long long>(c.frames_out), static_cast<unsigned long long>(c.filtered),
+                   static_cast<unsigned long long>(c.discarded),
                    static_cast<unsigned long long>(c.malformed), c.receive_own ? " (own echo)" : "");
     }
   }

@@ -11,6 +11,7 @@
 #include <cstring>
 
 #include "shared/bus/frame_check.hpp"
+#include "shared/bus/port_options.hpp"
 #include "shared/bus/userspace/wire.hpp"
 
 namespace muitare::bus {
@@ -19,6 +20,8 @@ struct BusServer::Client {
   int fd = -1;
   bool hello_seen = false;
   bool dead = false;
+  can_filter filters[userspace::kMaxHelloFilters] = {};
+  uint8_t filter_count = 0;  // none: every frame
   std::deque<can::Frame> queue;  // frames the socket did not take yet, oldest first
   BusClientStats stats;
 };
@@ -135,8 +138,10 @@ void BusServer::accept_clients() {
 
 void BusServer::read_client(Client& c) {
   // One recvmmsg() takes up to kReadBatch packets: a system call per batch, not per frame.
+  // Room for the largest valid packet and more, so an oversized one shows as MSG_TRUNC.
   struct Packet {
-    alignas(8) unsigned char bytes[sizeof(can::Frame) + 8];
+    alignas(8) unsigned char bytes[(sizeof(can::Frame) > sizeof(userspace::HelloPacket) ? sizeof(can::Frame)
+                                                                                        : sizeof(userspace::HelloPacket)) + 8];
   };
   Packet packets[kReadBatch];
   iovec iov[kReadBatch];
@@ -160,12 +165,16 @@ void BusServer::read_client(Client& c) {
       c.dead = true;
       return;
     }
-    if (!c.hello_seen && n == sizeof(userspace::Hello) && !truncated) {
+    if (!c.hello_seen && n >= sizeof(userspace::Hello) && !truncated) {
+      // (No valid frame reads as a hello: the magic as a CAN id is an 11-bit RTR id over 0x7FF.)
       userspace::Hello hello;
       std::memcpy(&hello, buf, sizeof(hello));
-      if (hello.magic == userspace::kHelloMagic && hello.version == userspace::kWireVersion) {
+      if (hello.magic == userspace::kHelloMagic && hello.version == userspace::kWireVersion &&
+          hello.filter_count <= userspace::kMaxHelloFilters && n == userspace::hello_size(hello.filter_count)) {
         c.hello_seen = true;
         c.stats.receive_own = (hello.flags & userspace::kHelloReceiveOwn) != 0;
+        c.filter_count = hello.filter_count;
+        std::memcpy(c.filters, buf + sizeof(hello), n - sizeof(hello));
         continue;
       }
     }
@@ -202,6 +211,10 @@ void BusServer::broadcast(const can::Frame& frame, const Client& from) {
 
 void BusServer::deliver(Client& c, const can::Frame& frame) {
   // Queued now, written by flush() at the end of the round (one sendmmsg() per client and batch).
+  if (!filters_accept(c.filters, c.filter_count, frame.can_id)) {
+    ++c.stats.filtered;
+    return;
+  }
   if (c.queue.size() >= config_.client_queue_frames) {
     ++c.stats.discarded;
     ++stats_.discarded;

@@ -2,7 +2,8 @@
 // kernels without CAN. Every frame a client sends is delivered whole and in order to every other
 // client (and to the sender too when it asked for its own messages); all clients see one order.
 // Clients come and go at any time. Delivery never blocks: a client that does not read fills its
-// bounded queue, after which frames for it are discarded and counted (per client).
+// bounded queue, after which frames for it are discarded and counted (per client). Each client's
+// filters (sent in its hello) are applied before queueing, so that queue holds only frames it wants.
 // Single-threaded: run() / run_once() do all the work; request_stop() may be called from anywhere.
 #pragma once
 
@@ -29,6 +30,7 @@ struct BusClientStats {
   bool receive_own = false;
   uint64_t frames_in = 0;         // frames this client sent to the bus
   uint64_t frames_out = 0;        // frames handed to this client
+  uint64_t filtered = 0;          // frames its filters refused (never queued for it)
   uint64_t discarded = 0;         // frames for this client thrown away because it did not read
   uint64_t queued = 0;            // frames waiting in the bus for this client now
   uint64_t malformed = 0;         // packets from this client that were not a valid frame

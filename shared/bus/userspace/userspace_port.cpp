@@ -47,9 +47,13 @@ int UserspaceBusPort::connect_bus(const char* name, const PortOptions& options, 
     ::close(fd);
     return -1;
   }
-  userspace::Hello hello;
-  hello.flags = options.receive_own ? userspace::kHelloReceiveOwn : 0;
-  if (::send(fd, &hello, sizeof(hello), MSG_NOSIGNAL) != static_cast<ssize_t>(sizeof(hello))) {
+  static_assert(PortOptions::kMaxFilters == userspace::kMaxHelloFilters, "every port filter fits in the hello");
+  userspace::HelloPacket hello;
+  hello.head.flags = options.receive_own ? userspace::kHelloReceiveOwn : 0;
+  hello.head.filter_count = options.filter_count;
+  for (size_t i = 0; i < options.filter_count; ++i) hello.filters[i] = options.filters[i];
+  const size_t size = userspace::hello_size(options.filter_count);
+  if (::send(fd, &hello, size, MSG_NOSIGNAL) != static_cast<ssize_t>(size)) {
     MUITARE_BUS_ERROR(error, "bus:%s: greeting the bus failed: %s", name, strerror(errno));
     ::close(fd);
     return -1;
@@ -156,6 +160,7 @@ can::ReceiveResult UserspaceBusPort::receive(can::Frame& out, TimeUs* timestamp_
       continue;
     }
     const can::Frame& frame = batch_[batch_next_++];
+    // The bus has applied the filters already; this check only keeps the port's promise if it did not.
     if (!filters_accept(options_.filters, options_.filter_count, frame.can_id)) {
       ++filtered_out_;
       continue;

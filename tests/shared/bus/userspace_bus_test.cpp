@@ -245,7 +245,7 @@ TEST(UserspaceBus, AClientThatDoesNotReadDoesNotBlockTheOthers) {
   EXPECT_GT(expected, 0u);
 }
 
-TEST(UserspaceBus, FiltersApplyInTheClient) {
+TEST(UserspaceBus, FiltersApplyInTheBus) {
   const std::string name = unique_name("filter");
   RunningBus bus(name);
   PortOptions o;
@@ -258,7 +258,79 @@ TEST(UserspaceBus, FiltersApplyInTheClient) {
   can::Frame f;
   ASSERT_TRUE(receive_wait(*b, f));
   EXPECT_EQ(f.data[0], 6);
-  EXPECT_EQ(b->filtered_out(), 1u);
+  EXPECT_EQ(b->filtered_out(), 0u);  // the bus never sent it the other frame
+  bus.stop();
+  const auto stats = bus.server().client_stats();
+  ASSERT_EQ(stats.size(), 2u);
+  EXPECT_EQ(stats[1].filtered, 1u);
+  EXPECT_EQ(stats[1].frames_out, 1u);
+}
+
+// As on vcan (the kernel filters before a socket's receive queue): a reader that falls behind loses
+// nothing to traffic its filters refuse. Before the bus applied filters, frames for other nodes filled
+// such a reader's queue and pushed its own out (a canbridge CI run lost 64 of 20000 that way).
+TEST(UserspaceBus, FramesOthersWantDoNotFillAFilteredReadersQueue) {
+  const std::string name = unique_name("fqueue");
+  BusServerConfig cfg;
+  cfg.client_queue_frames = 64;
+  RunningBus bus(name, cfg);
+  PortOptions o;
+  o.add_filter(numbered(1, 0).can_id, 0xFFF00000u | CAN_EFF_FLAG);
+  auto sender = bus.client();
+  auto filtered = bus.client(o);  // does not read until the end
+  bus.wait_clients(2);
+  constexpr uint32_t kOthers = 5000;
+  for (uint32_t i = 0; i < kOthers; ++i) ASSERT_EQ(sender->send(numbered(2, i), deadline_in_ms(1000)), can::SendResult::kSent);
+  for (uint32_t i = 0; i < 10; ++i) ASSERT_EQ(sender->send(numbered(1, i), deadline_in_ms(1000)), can::SendResult::kSent);
+  can::Frame f;
+  for (uint32_t i = 0; i < 10; ++i) {
+    ASSERT_TRUE(receive_wait(*filtered, f)) << i;
+    uint32_t seq;
+    std::memcpy(&seq, f.data, 4);
+    EXPECT_EQ(seq, i);
+  }
+  bus.stop();
+  const auto stats = bus.server().client_stats();
+  ASSERT_EQ(stats.size(), 2u);
+  EXPECT_EQ(stats[1].filtered, kOthers);
+  EXPECT_EQ(stats[1].discarded, 0u);
+}
+
+TEST(UserspaceBus, AHelloWithTooManyOrCutFiltersIsRefused) {
+  const std::string name = unique_name("badhello");
+  RunningBus bus(name);
+  auto good = bus.client();
+  auto raw_client = [&] {
+    const int fd = ::socket(AF_UNIX, SOCK_SEQPACKET, 0);
+    sockaddr_un addr;
+    const socklen_t len = userspace::make_socket_address(name.c_str(), addr);
+    EXPECT_EQ(::connect(fd, reinterpret_cast<sockaddr*>(&addr), len), 0);
+    return fd;
+  };
+  userspace::HelloPacket too_many;
+  too_many.head.filter_count = userspace::kMaxHelloFilters + 1;
+  const int fd1 = raw_client();
+  ::send(fd1, &too_many, sizeof(too_many), 0);  // 17 filters' worth of bytes do not fit the packet
+  userspace::HelloPacket cut;
+  cut.head.filter_count = 3;
+  const int fd2 = raw_client();
+  ::send(fd2, &cut, userspace::hello_size(2), 0);  // says 3, carries 2
+  bus.wait_clients(3);
+  // Refused hellos are malformed packets; those clients then get the defaults (every frame, no echo).
+  good->send(numbered(4, 1), deadline_in_ms(100));
+  can::Frame f;
+  for (int fd : {fd1, fd2}) {
+    ssize_t got = -1;
+    for (int i = 0; i < 200 && got < 0; ++i) {
+      got = ::recv(fd, &f, sizeof(f), MSG_DONTWAIT);
+      if (got < 0) std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    }
+    EXPECT_EQ(got, static_cast<ssize_t>(sizeof(f)));
+  }
+  bus.stop();
+  EXPECT_EQ(bus.server().stats().malformed, 2u);
+  ::close(fd1);
+  ::close(fd2);
 }
 
 TEST(UserspaceBus, HostilePacketsAreCountedAndDropped) {
