@@ -128,8 +128,10 @@ struct MergeConfig {
   // merged (log g2s2, 89 m / 91 deg) 0.18, the strip alias 0.08.
   double min_horizontal_observability = 0.3;
   int min_free_space_observed = 200;
-  // Ambiguity (mui-tare, at the merge decision; transform_ambiguity.hpp): T must fit the data clearly
-  // better than T turned by a quarter, half and three quarters of a turn about the overlap and re-aligned.
+  // Ambiguity (mui-tare, at the merge decision; transform_ambiguity.hpp): T, re-aligned, must fit the data
+  // clearly better than T turned by a quarter, half and three quarters of a turn about the overlap and
+  // re-aligned, and than the other places the overlap's keyframes look like (session 10: the room next
+  // door, not turned), each re-aligned.
   // An ambiguous overlap is not merged; it stays in (or goes to) active verification, whose path leads
   // beyond the ambiguous place, and is judged again as the overlap grows (every
   // ambiguity_rejudge_new_pairs new pairs). gate = false: judged and reported, never held.

@@ -330,18 +330,28 @@ struct MergeEngine::Impl {
     add_pair(c, s_is_a ? KeyframeMatch{i, j, m.distance, m.yaw_rad, alt} : KeyframeMatch{j, i, m.distance, -m.yaw_rad, alt});
   }
 
-  // The best descriptor distance of `desc` to a keyframe of `other` that lies farther than
-  // ambiguity_radius_m from keyframe `near` of `other` (in other's frame): the best "somewhere else".
-  double alternative_distance(const ScanContext& desc, SegmentId other, size_t near) const {
+  // The keyframe of `other` that lies farther than ambiguity_radius_m from keyframe `near` of `other` (in
+  // other's frame) and looks most like `desc`: the best "somewhere else" (index = npos and distance 1 when
+  // there is none), with the yaw of its match.
+  struct AlternativeMatch {
+    size_t index = std::numeric_limits<size_t>::max();
+    double distance = 1.0;
+    double yaw_rad = 0;
+  };
+  AlternativeMatch alternative_match(const ScanContext& desc, SegmentId other, size_t near) const {
     const Segment& os = *store.segment(other);
     const auto& od = data.at(other);
     const Eigen::Vector3d p_near = os.keyframes[near].position_A();
-    double best = 1.0;
+    AlternativeMatch best;
     for (const auto& [j, d2] : od.index.nearest(desc.ring_key, static_cast<size_t>(std::max(1, cfg.ambiguity_candidates)))) {
       if ((os.keyframes[j].position_A() - p_near).norm() <= cfg.ambiguity_radius_m) continue;
-      best = std::min(best, compare(desc, od.descriptors[j]).distance);
+      const ScanContextMatch m = compare(desc, od.descriptors[j]);
+      if (m.distance < best.distance) best = AlternativeMatch{j, m.distance, m.yaw_rad};
     }
     return best;
+  }
+  double alternative_distance(const ScanContext& desc, SegmentId other, size_t near) const {
+    return alternative_match(desc, other, near).distance;
   }
 
   // The best distance of a pair at a yaw a quarter, half or three quarters of a turn away from its own.
@@ -479,6 +489,70 @@ struct MergeEngine::Impl {
     return check_free_space_both(scans_of(c.a), scans_of(c.b), c.T_Aa_Ab, cfg.free_space);
   }
 
+  // Place competitors of T (transform_ambiguity.hpp): the other places the overlap's keyframes look like.
+  // For each of the overlap's pairs (spread as overlap_clouds spreads them), b's keyframe's best match in a
+  // and a's keyframe's best match in b farther than ambiguity_radius_m from the pair (the uniqueness test's
+  // alternatives) each imply a transform; agreeing ones are grouped, and each group's clouds are the
+  // keyframes its transform puts together (co-located).
+  std::vector<CompetitorStart> place_competitor_starts(const Candidate& c) const {
+    const AmbiguityConfig& ac = cfg.turn_ambiguity;
+    std::vector<CompetitorStart> out;
+    if (ac.max_place_competitors <= 0 || c.pairs.empty()) return out;
+    std::vector<PlaceAlternative> alternatives;
+    const size_t n = c.pairs.size();
+    const size_t take = std::min(n, static_cast<size_t>(std::max(1, cfg.merge_icp_max_keyframes)));
+    for (size_t k = 0; k < take; ++k) {
+      const auto& p = c.pairs[take > 1 ? k * (n - 1) / (take - 1) : n / 2];
+      const auto& ka = kf(c.a, p.query_index);
+      const auto& kb = kf(c.b, p.target_index);
+      const AlternativeMatch in_a = alternative_match(data.at(c.b).descriptors[p.target_index], c.a, p.query_index);
+      if (in_a.index < store.segment(c.a)->keyframes.size()) {
+        alternatives.push_back({pair_transform(kb.T_A_S, kf(c.a, in_a.index).T_A_S, in_a.yaw_rad), in_a.distance});
+      }
+      const AlternativeMatch in_b = alternative_match(data.at(c.a).descriptors[p.query_index], c.b, p.target_index);
+      if (in_b.index < store.segment(c.b)->keyframes.size()) {
+        alternatives.push_back({pair_transform(ka.T_A_S, kf(c.b, in_b.index).T_A_S, in_b.yaw_rad).inverse(), in_b.distance});
+      }
+    }
+    for (const auto& g : group_place_alternatives(alternatives, c.T_Aa_Ab, ac)) {
+      CompetitorStart start;
+      start.T_Aa_Ab = g.T_Aa_Ab;
+      start.votes = g.votes;
+      colocated_clouds(c, g.T_Aa_Ab, ac.place_colocated_radius_m, cfg.merge_icp_max_keyframes, start.source_Ab, start.target_Aa);
+      if (!start.source_Ab.empty() && !start.target_Aa.empty()) out.push_back(std::move(start));
+    }
+    return out;
+  }
+  // The clouds of the keyframe pairs that T_Aa_Ab puts within radius_m of each other, from the overlap's
+  // keyframes of either side (b's onto a's nearest, a's onto b's nearest): up to max_keyframes pairs spread
+  // evenly, b's keyframes as the source (in A_b), a's as the target (in A_a), each keyframe once.
+  void colocated_clouds(const Candidate& c, const Eigen::Isometry3d& T_Aa_Ab, double radius_m, int max_keyframes,
+                        std::vector<Eigen::Vector3f>& src, std::vector<Eigen::Vector3f>& tgt) const {
+    const Segment& sa = *store.segment(c.a);
+    const Segment& sb = *store.segment(c.b);
+    std::vector<std::pair<size_t, size_t>> together;  // (index in a, index in b)
+    for (const size_t k : c.matched_b) {
+      const Eigen::Vector3d p = T_Aa_Ab * sb.keyframes[k].position_A();
+      const size_t j = nearest_keyframe(sa, p);
+      if (j < sa.keyframes.size() && (sa.keyframes[j].position_A() - p).norm() <= radius_m) together.emplace_back(j, k);
+    }
+    const Eigen::Isometry3d T_Ab_Aa = T_Aa_Ab.inverse();
+    for (const size_t j : c.matched_a) {
+      const Eigen::Vector3d p = T_Ab_Aa * sa.keyframes[j].position_A();
+      const size_t k = nearest_keyframe(sb, p);
+      if (k < sb.keyframes.size() && (sb.keyframes[k].position_A() - p).norm() <= radius_m) together.emplace_back(j, k);
+    }
+    const size_t n = together.size();
+    if (n == 0) return;
+    const size_t take = std::min(n, static_cast<size_t>(std::max(1, max_keyframes)));
+    std::set<size_t> used_a, used_b;
+    for (size_t k = 0; k < take; ++k) {
+      const auto& [ia, ib] = together[take > 1 ? k * (n - 1) / (take - 1) : n / 2];
+      if (used_a.insert(ia).second) append_points_in_frame(sa.keyframes[ia].T_A_S, sa.keyframes[ia].points_S, cfg.icp_max_point_range_m, tgt);
+      if (used_b.insert(ib).second) append_points_in_frame(sb.keyframes[ib].T_A_S, sb.keyframes[ib].points_S, cfg.icp_max_point_range_m, src);
+    }
+  }
+
   bool ambiguity_judged() const {
     return cfg.strategy == MergeStrategy::kMuiTare && cfg.turn_ambiguity.enabled;
   }
@@ -487,7 +561,9 @@ struct MergeEngine::Impl {
     return c.ambiguity_L >= 0 && c.L() - c.ambiguity_L < std::max(1, cfg.ambiguity_rejudge_new_pairs);
   }
   // Ambiguity of T (mui-tare, at the merge decision, right after free_space_refutes() judged the same T:
-  // its figures are T's own); judged again once the overlap has grown. True when the merge must wait.
+  // its figures are T's own unless the judgement re-aligns T first, AmbiguityConfig::realign_own) against
+  // its turns and the places its keyframes also look like; judged again once the overlap has grown. True
+  // when the merge must wait.
   bool ambiguity_holds(Candidate& c) {
     if (!ambiguity_judged()) return false;
     if (!ambiguity_current(c)) {
@@ -498,7 +574,7 @@ struct MergeEngine::Impl {
       for (const size_t j : c.matched_b) centre += kf(c.b, j).position_A();
       if (!c.matched_b.empty()) centre /= static_cast<double>(c.matched_b.size());
       c.ambiguity = judge_ambiguity(src, tgt, scans_of(c.a), scans_of(c.b), c.T_Aa_Ab, centre, cfg.turn_ambiguity,
-                                    cfg.free_space, detection_icp_stages(), cfg.icp, &c.free_space);
+                                    cfg.free_space, detection_icp_stages(), cfg.icp, &c.free_space, place_competitor_starts(c));
       ++c.ambiguity_checks;
       ++stats.ambiguity_checks;
       if (c.ambiguity.ambiguous) ++stats.ambiguity_holds;
@@ -1217,8 +1293,9 @@ std::vector<CandidateView> MergeEngine::candidates() const {
     for (const auto& comp : c.ambiguity.competitors) {
       const auto e = cycle_error(comp.T_Aa_Ab, c.T_Aa_Ab);
       v.ambiguity_competitors.push_back(CandidateView::Competitor{
-          comp.turn_deg, comp.fits, comp.inlier_ratio,
-          comp.free_space.observed > 0 ? comp.free_space.violation_share() : -1.0, e.translation_m, e.rotation_rad * 180.0 / std::numbers::pi});
+          comp.kind == AmbiguityCompetitor::Kind::kPlace, comp.votes, comp.turn_deg, comp.fits, comp.inlier_ratio,
+          comp.free_space.observed > 0 ? comp.free_space.violation_share() : -1.0, e.translation_m, e.rotation_rad * 180.0 / std::numbers::pi,
+          comp.T_Aa_Ab});
     }
     v.T_Aa_Ab_at_merge = c.state == CandidateState::kMerged ? c.T_at_merge : c.T_Aa_Ab;
     for (const auto& p : c.pairs) {

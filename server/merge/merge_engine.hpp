@@ -156,17 +156,20 @@ struct CandidateView {
   int colocated_pairs = 0;  // keyframe pairs the merged T puts within refinement.colocated_radius_m
   Eigen::Isometry3d T_Aa_Ab_at_merge = Eigen::Isometry3d::Identity();
   // The latest ambiguity judgement at a merge decision (mui-tare, transform_ambiguity.hpp): how many were
-  // made, whether the last found a turned competitor as consistent as T, the free-space violation shares
+  // made, whether the last found a competitor as consistent as T, the free-space violation shares
   // of T and of the best fitting competitor (-1 before any judgement; the competitor's 1 when none fits).
   int ambiguity_checks = 0;
   bool ambiguous = false;
   double ambiguity_own_share = -1, ambiguity_best_competitor_share = -1;
   struct Competitor {
-    double turn_deg = 0;       // the starting turn about the overlap's centre
+    bool place = false;        // a place competitor (an alternative match's transform), else a turn
+    int votes = 0;             // place: alternative matches of its group
+    double turn_deg = 0;       // turn: the starting turn about the overlap's centre
     bool fits = false;         // ICP converged with inliers, observed enough, not T again
     double inlier_ratio = 0;
     double share = -1;         // free-space violation share (-1 when not judged)
     double offset_m = 0, offset_deg = 0;  // how far its T lies from the candidate's
+    Eigen::Isometry3d T_Aa_Ab = Eigen::Isometry3d::Identity();  // after its ICP
   };
   std::vector<Competitor> ambiguity_competitors;
 };

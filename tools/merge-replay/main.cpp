@@ -87,6 +87,11 @@ int main(int argc, char** argv) {
       if (name == "ambiguity_min_margin") field = &cfg.turn_ambiguity.min_margin;
       if (name == "ambiguity_min_inlier_ratio") field = &cfg.turn_ambiguity.min_inlier_ratio;
       if (name == "ambiguity_rejudge_new_pairs") ifield = &cfg.ambiguity_rejudge_new_pairs;
+      if (name == "ambiguity_max_place_competitors") ifield = &cfg.turn_ambiguity.max_place_competitors;
+      double realign_own = -1;
+      if (name == "ambiguity_realign_own") field = &realign_own;  // 0 or 1
+      if (name == "ambiguity_place_max_distance") field = &cfg.turn_ambiguity.place_max_distance;
+      if (name == "ambiguity_place_colocated_radius_m") field = &cfg.turn_ambiguity.place_colocated_radius_m;
       double refine_enabled = -1;
       if (name == "refine_after_merge") field = &refine_enabled;  // 0 or 1
       if (name == "refine_growth_ratio") field = &cfg.refinement.growth_ratio;
@@ -108,6 +113,7 @@ int main(int argc, char** argv) {
       if (field != nullptr) *field = v;
       if (ifield != nullptr) *ifield = static_cast<int>(v);
       if (field == &refine_enabled) cfg.refinement.enabled = v != 0;
+      if (field == &realign_own) cfg.turn_ambiguity.realign_own = v != 0;
       if (field == &ambiguity_mode) {
         cfg.turn_ambiguity.enabled = v != 0;
         cfg.turn_ambiguity_gate = v == 1;
@@ -201,8 +207,19 @@ int main(int argc, char** argv) {
     {
       auto& comps = j["connections"].back()["ambiguity_competitors"] = nlohmann::json::array();
       for (const auto& k : c.ambiguity_competitors) {
-        comps.push_back({{"turn_deg", k.turn_deg}, {"fits", k.fits}, {"inlier_ratio", k.inlier_ratio}, {"share", k.share},
+        comps.push_back({{"kind", k.place ? "place" : "turn"}, {"fits", k.fits}, {"inlier_ratio", k.inlier_ratio}, {"share", k.share},
                          {"offset_m", k.offset_m}, {"offset_deg", k.offset_deg}});
+        if (k.place) {
+          comps.back()["votes"] = k.votes;
+        } else {
+          comps.back()["turn_deg"] = k.turn_deg;
+        }
+        if (truth) {
+          // Is the competitor the truth? (the same judge as the connection's own T)
+          nlohmann::json tj;
+          add_judgement(tj, tools::judge_replayed(r, *truth, c.a, c.b, k.T_Aa_Ab, 1e300), false);
+          comps.back()["truth"] = tj;
+        }
       }
     }
     if (truth) {
