@@ -454,8 +454,9 @@ struct SimRun::Impl {
             {"server_chunks_missing", asm_c.chunks_missing},
             {"server_duplicate_chunks", asm_c.duplicate_chunks},
             {"server_isotp_failures", server->link().counters().isotp_failures},
-            // Session 9: the keyframe stream (--keyframe-transport stream; zeros otherwise).
-            {"keyframe_transport", options.keyframe_stream ? "stream" : "isotp"},
+            // Session 9: the keyframe stream (--keyframe-transport stream; zeros otherwise). The transport named
+            // is the one the agents used: on classic CAN they keep ISO-TP whatever keyframe_stream says.
+            {"keyframe_transport", options.keyframe_stream && !options.classic_can ? "stream" : "isotp"},
             {"server_stream_frames", server->link().stream_counters().heads + server->link().stream_counters().data_frames},
             {"server_stream_bad_frames", server->link().stream_counters().bad_frames},
             {"server_stream_waited_for_head", server->link().stream_counters().waited_for_head},

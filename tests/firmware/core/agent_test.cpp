@@ -8,6 +8,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <memory>
 #include <random>
@@ -167,9 +168,13 @@ TEST(Agent, UnplannedKeyframesCanBeSwitchedOff) {
   EXPECT_EQ(rig->agent.counters().keyframe.made, 1u);
 }
 
-TEST(Agent, KeyframesReachTheServerIntactWithTheirPose) {
+// One keyframe, sent as `stream` says (CAN FD): every chunk reaches the server with the keyframe's
+// pose, in order, and the points are the downsampler's centroids in order. Stream frames: chunk 0 is
+// the head (no points), chunks 1.. carry 9 points each; ISO-TP: chunks of points_per_chunk points.
+void expect_one_keyframe_intact(bool stream) {
   AgentConfig c = base_config();
   c.link.bandwidth_bytes_per_s = 200000;  // plenty
+  c.link.keyframe_stream = stream;
   auto rig = std::make_unique<Rig>(c);
   rig->run(150000);  // scans at 0 and 100 ms; only the first is a keyframe (no motion)
   const AgentCounters& k = rig->agent.counters();
@@ -178,8 +183,11 @@ TEST(Agent, KeyframesReachTheServerIntactWithTheirPose) {
   EXPECT_EQ(k.keyframe.sent, 1u);
   const size_t voxels = rig->agent.downsampler().voxel_count();
   ASSERT_GT(voxels, 100u);
-  const size_t chunks = (voxels + c.link.points_per_chunk - 1) / c.link.points_per_chunk;  // kPointsPerChunk by default
+  const size_t chunks = stream ? protocol::keyframe_stream_chunks_for(voxels)
+                               : (voxels + c.link.points_per_chunk - 1) / c.link.points_per_chunk;  // kPointsPerChunk by default
   ASSERT_EQ(rig->server.chunks.size(), chunks);
+  EXPECT_EQ(rig->server.stream_frames, stream ? chunks : 0u);
+  EXPECT_EQ(rig->server.stream_orphan_frames, 0u);
   size_t total = 0;
   for (size_t i = 0; i < chunks; ++i) {
     const auto& ch = rig->server.chunks[i];
@@ -188,6 +196,10 @@ TEST(Agent, KeyframesReachTheServerIntactWithTheirPose) {
     EXPECT_EQ(ch.header.keyframe_id, 0u);
     EXPECT_EQ(ch.header.chunk_index, i);
     EXPECT_EQ(ch.header.chunk_count, chunks);
+    if (stream) {
+      const size_t points = i == 0 ? 0 : std::min(protocol::kStreamPointsPerFrame, voxels - protocol::kStreamPointsPerFrame * (i - 1));
+      EXPECT_EQ(ch.points.size(), points);
+    }
     // T_A_S = T_A_B (identity at start) * T_B_S.
     EXPECT_NEAR(ch.header.T_A_S.t.x, 0.1f, 1e-6f);
     EXPECT_NEAR(ch.header.T_A_S.t.z, 0.5f, 1e-6f);
@@ -206,6 +218,15 @@ TEST(Agent, KeyframesReachTheServerIntactWithTheirPose) {
     return b;
   }());
 }
+
+// ISO-TP chunks: the default (docs/protocol.md, "Keyframe stream": session 10 measured the stream as the
+// default and kept it opt-in).
+TEST(Agent, KeyframesReachTheServerIntactWithTheirPose) {
+  ASSERT_FALSE(AgentConfig{}.link.keyframe_stream);
+  expect_one_keyframe_intact(false);
+}
+
+TEST(Agent, KeyframesReachTheServerIntactWithTheirPoseAsStreamFrames) { expect_one_keyframe_intact(true); }
 
 TEST(Agent, KeyframeTrafficStaysWithinTheBandwidthBudgetAndDropsStaleOnes) {
   AgentConfig c = base_config();

@@ -1,6 +1,6 @@
 // Test doubles for the agent: a two-ended in-memory CAN link (fixed ring buffers, no heap, so the
 // allocation test can run through it), a recording drive, and a minimal server that speaks the
-// protocol (ISO-TP endpoint, keyframe chunk decoding, path and control sending).
+// protocol (ISO-TP endpoint, keyframe chunk and keyframe stream decoding, path and control sending).
 #pragma once
 
 #include <cstring>
@@ -11,6 +11,7 @@
 #include "shared/core/ring_buffer.hpp"
 #include "shared/protocol/isotp.hpp"
 #include "shared/protocol/keyframe_codec.hpp"
+#include "shared/protocol/keyframe_stream.hpp"
 #include "shared/protocol/messages.hpp"
 #include "shared/protocol/path_codec.hpp"
 
@@ -64,7 +65,8 @@ struct RecordingDrive : Drive {
   uint32_t count = 0;
 };
 
-// The server end: answers ISO-TP, collects keyframe chunks, heartbeats and acks.
+// The server end: answers ISO-TP, collects keyframe chunks (ISO-TP messages, or stream frames: a head
+// is chunk 0 without points, a data frame chunk i with its head's pose), heartbeats and acks.
 class FakeServer {
  public:
   explicit FakeServer(can::Port& port, bool fd = true) : port_(port), iso_(0, config(fd)) {}
@@ -102,6 +104,8 @@ class FakeServer {
       } else if (id.type == protocol::MsgType::kPathEvent) {
         protocol::PathEvent e;
         if (protocol::decode(f, e) == Status::kOk) path_events.push_back(e);
+      } else if (id.type == protocol::MsgType::kKeyframeHead || id.type == protocol::MsgType::kKeyframeData) {
+        add_stream_frame(f);
       }
     }
     iso_.step(now, port_);
@@ -147,6 +151,8 @@ class FakeServer {
     std::vector<Vec3f> points;
   };
   std::vector<Chunk> chunks;
+  uint32_t stream_frames = 0;        // keyframe stream frames among `chunks`
+  uint32_t stream_orphan_frames = 0;  // data frames whose head had not come (not in `chunks`)
   std::vector<protocol::Heartbeat> heartbeats;
   std::vector<protocol::Ack> acks;
   std::vector<protocol::PathEvent> path_events;
@@ -155,8 +161,37 @@ class FakeServer {
   bool ack_heartbeats = true;
 
  private:
+  void add_stream_frame(const can::Frame& f) {
+    protocol::KeyframeStreamFrame m;
+    if (protocol::decode_keyframe_stream(f, m) != Status::kOk) {
+      ++bad_messages;
+      return;
+    }
+    Chunk c;
+    c.header = m.chunk.header;
+    c.bytes = f.len;
+    if (!m.head) {
+      const protocol::KeyframeChunkHeader* head = nullptr;
+      for (const protocol::KeyframeChunkHeader& h : heads_)
+        if (h.agent == c.header.agent && h.session == c.header.session && h.keyframe_id == c.header.keyframe_id) head = &h;
+      if (head == nullptr) {
+        ++stream_orphan_frames;
+        return;
+      }
+      c.header = *head;
+      c.header.chunk_index = m.chunk.header.chunk_index;
+      c.points.resize(m.chunk.point_count);
+      m.chunk.copy_points(c.points.data(), c.points.size());
+    } else {
+      heads_.push_back(m.chunk.header);
+    }
+    ++stream_frames;
+    chunks.push_back(std::move(c));
+  }
+
   can::Port& port_;
   protocol::isotp::Endpoint<4, 8192> iso_;
+  std::vector<protocol::KeyframeChunkHeader> heads_;
 };
 
 }  // namespace muitare::firmware::testing

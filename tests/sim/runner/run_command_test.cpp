@@ -82,5 +82,35 @@ TEST(RunCommand, SafetyLayerIsOffByDefaultAndOnOnRequest) {
   }
 }
 
+// The keyframe transport: ISO-TP chunks by default (the stream is opt-in, docs/protocol.md), the stream on
+// request on CAN FD, refused on classic CAN (64-byte stream frames cannot go there); the report names
+// the transport the agents used.
+TEST(RunCommand, KeyframeTransportIsIsoTpUnlessTheStreamIsAskedForOnCanFd) {
+  const std::string sim = tool("muitare-sim");
+  const std::string out_dir = "/tmp/muitare-test-" + std::to_string(::getpid()) + "-transport";
+  struct Case {
+    std::string name;
+    std::vector<std::string> flags;
+    std::string reported;
+  };
+  const std::vector<Case> cases = {{"fd-default", {}, "isotp"},
+                                   {"fd-stream", {"--keyframe-transport", "stream"}, "stream"},
+                                   {"classic-default", {"--can", "classic"}, "isotp"}};
+  for (const auto& c : cases) {
+    std::vector<std::string> argv = {sim, "run", "rooms", "--agents", "1", "--time-cap", "2", "--progress", "off",
+                                     "--out", out_dir, "--name", c.name};
+    argv.insert(argv.end(), c.flags.begin(), c.flags.end());
+    std::string out, err;
+    ASSERT_EQ(run(argv, "run-transport", &out, &err, 120000), 0) << c.name << ": " << err;
+    const std::string summary = read_file(out_dir + "/" + c.name + "/summary.json");
+    EXPECT_NE(summary.find("\"keyframe_transport\": \"" + c.reported + "\""), std::string::npos) << c.name;
+  }
+  std::string out, err;
+  EXPECT_EQ(run({sim, "run", "rooms", "--can", "classic", "--keyframe-transport", "stream", "--progress", "off", "--out", out_dir},
+                "run-transport", &out, &err, 60000),
+            2);
+  EXPECT_NE(err.find("--keyframe-transport"), std::string::npos) << err;
+}
+
 }  // namespace
 }  // namespace muitare::testing
