@@ -38,6 +38,15 @@ struct ExploreConfig {
   // space above a surface seen from nearer (their position suffers the keyframe's yaw error times the
   // range; see WorldModel::recompute_ground). The session-4 rule ignores it (measured worse with it).
   double obstacle_range_m = 12;
+  // A point in the clearance band above a column's floor that this many later scans did not hit again, while
+  // each of them hit that floor, was not there: it no longer closes the free space (0: every point stays).
+  // Keyframe poses drift (odometry), so a wall seen again and again from places further on is smeared over
+  // 1.5-2 m and closes the doors the robot came through; a scan that hits the floor of a column also hits
+  // what stands on it there (the rings above, same azimuth), so a real obstacle is hit again by such scans
+  // and a misplaced one is not (see WorldModel::recompute_ground, docs/explore.md session 10). Off by default
+  // for now: at 3 the oracle sweep goes from 19 to 23 of 30, but the oracle test's rooms/2 mui-tare then
+  // takes 123 s against mtare's 102 s (at 5: rooms/2 stuck at 88 %).
+  int stale_obstacle_scans = 0;
   double sensor_height_m = 1.0;    // lidar above the ground it stands on; the ground under a scan is z_S - this
   // The lidar cannot see the ground close around itself (a VLP-16 at 1 m sees it from about 3.7 m on); the
   // ground under the sensor, in a disc of this radius, is taken as observed (a column that shows an obstacle

@@ -64,6 +64,7 @@ size_t WorldModel::add_scan(const Eigen::Isometry3d& T_M_S, std::span<const Eige
                                    ? static_cast<float>(config_.obstacle_range_m)
                                    : std::numeric_limits<float>::infinity();
   const float scan_ground_z = origin.z() - static_cast<float>(sensor_height_m_);  // this scan's floor
+  ++scans_;
   // Height of the sensor above the ground it stands on, measured from this scan: the most common height
   // drop to the points 1.5-8 m around it (flat ground is one height; walls and boxes spread over many).
   std::array<int, kHeightHistogramBins> height_histogram{};
@@ -88,7 +89,8 @@ size_t WorldModel::add_scan(const Eigen::Isometry3d& T_M_S, std::span<const Eige
       ++dropped;
       continue;
     }
-    insert_ground_point(ix, iy, p, range <= obstacle_range);
+    insert_ground_point(ix, iy, p, range <= obstacle_range,
+                        std::abs(p.z() - scan_ground_z) <= static_cast<float>(config_.ground_tolerance_m));
     insert_surface_point(p, range, scan_ground_z);
     const float dxy2 = (p.head<2>() - origin.head<2>()).squaredNorm();
     const int hb = static_cast<int>(std::floor((origin.z() - p.z()) / kHeightHistogramBinM));
@@ -144,9 +146,21 @@ std::vector<WorldModel::ColumnIndex> WorldModel::take_changed_columns() {
   return out;
 }
 
-void WorldModel::insert_ground_point(int ix, int iy, const Eigen::Vector3f& p, bool near) {
+bool WorldModel::stale(const Column& c, const ZBin& b) const {
+  const int k = config_.stale_obstacle_scans;
+  return k > 0 && c.floor_scans - b.floor_scans_at_hit >= static_cast<uint32_t>(k);
+}
+
+void WorldModel::insert_ground_point(int ix, int iy, const Eigen::Vector3f& p, bool near, bool floor_hit) {
   Column& c = columns_.get(ix, iy);
   const float z = p.z();
+  if (floor_hit && config_.stale_obstacle_scans > 0 && c.last_floor_scan != scans_) {
+    // One more scan hit this floor: a bin it makes stale changes the column's ground.
+    c.last_floor_scan = scans_;
+    ++c.floor_scans;
+    for (const ZBin& b : c.bins)
+      if (c.floor_scans - b.floor_scans_at_hit == static_cast<uint32_t>(config_.stale_obstacle_scans)) mark_dirty(ix, iy, c);
+  }
   const int iz = static_cast<int>(std::floor(z / config_.ground_bin_m));
   auto it = std::lower_bound(c.bins.begin(), c.bins.end(), iz, [](const ZBin& b, int v) { return b.iz < v; });
   if (it == c.bins.end() || it->iz != iz) {
@@ -158,6 +172,8 @@ void WorldModel::insert_ground_point(int ix, int iy, const Eigen::Vector3f& p, b
   if (config_.robot_radius_m > 0 && (p.x() < it->x_min || p.x() > it->x_max || p.y() < it->y_min || p.y() > it->y_max))
     mark_dirty(ix, iy, c);
   if (near && it->near_count++ == 0) mark_dirty(ix, iy, c);  // no longer far-only (recompute_ground)
+  if (stale(c, *it)) mark_dirty(ix, iy, c);  // hit again: no longer stale
+  it->floor_scans_at_hit = c.floor_scans;
   it->z_min = std::min(it->z_min, z);
   it->z_max = std::max(it->z_max, z);
   it->x_min = std::min(it->x_min, p.x());
@@ -313,12 +329,18 @@ void WorldModel::recompute_ground(Column& c) const {
   // lies in the clearance band of a surface seen from nearer below it (a bin seen from within range, or the
   // assumed ground of the blind zone). A column seen only from afar keeps all its points (a far wall stays
   // a wall until seen from near).
+  // Likewise a stale bin (stale_obstacle_scans later scans hit the floor below it and not it): a scan that
+  // hits a column's floor hits what stands on that floor there too, with the rings above it at the same
+  // azimuth, so a real obstacle is hit again and a point misplaced by a drifted keyframe pose is not. Walls
+  // seen again and again from further on were smeared over 1.5-2 m and closed the doors the robot had come
+  // through (rooms/1 seed 2: rooms left unreachable, declared complete at 86.5 %).
   std::vector<const ZBin*> bins;
   bins.reserve(c.bins.size());
   float near_below = c.has_fill ? c.fill_z : -1e30f;  // top of the highest near surface so far
   for (const ZBin& b : c.bins) {
-    if (b.near_count == 0 && b.z_min > near_below + tol && b.z_min <= near_below + clear) continue;
-    if (b.near_count > 0) near_below = std::max(near_below, b.z_max);
+    const bool weak = b.near_count == 0 || stale(c, b);
+    if (weak && b.z_min > near_below + tol && b.z_min <= near_below + clear) continue;
+    if (!weak) near_below = std::max(near_below, b.z_max);
     bins.push_back(&b);
   }
   size_t i = 0;

@@ -34,6 +34,7 @@ class WorldModel {
     float x_min = 0, x_max = 0, y_min = 0, y_max = 0;  // extent of its points in the column (footprint)
     uint32_t count = 0;
     uint32_t near_count = 0;  // of them, seen from within obstacle_range_m (see recompute_ground)
+    uint32_t floor_scans_at_hit = 0;  // the column's floor_scans when a point last fell in this bin
   };
   struct GroundLevel {
     float z = 0;                 // surface height, metres in M
@@ -53,6 +54,8 @@ class WorldModel {
     bool dirty = false;                 // bins or fill changed since the last update()
     bool logged = false;                // in the change log (take_changed_columns)
     uint32_t flags_stamp = 0;           // update() that last recomputed its flags (dedupe)
+    uint32_t floor_scans = 0;           // scans that hit the floor in this column (stale_obstacle_scans)
+    uint32_t last_floor_scan = 0;       // the last of them (scan number, from 1)
   };
   struct ColumnIndex {
     int ix = 0, iy = 0;
@@ -146,7 +149,10 @@ class WorldModel {
   const ExploreConfig& config() const { return config_; }
 
  private:
-  void insert_ground_point(int ix, int iy, const Eigen::Vector3f& p, bool near);
+  // floor_hit: the point lies on the floor the scanning robot stands on (within ground_tolerance_m).
+  void insert_ground_point(int ix, int iy, const Eigen::Vector3f& p, bool near, bool floor_hit);
+  // Whether later floor hits in its column have made a bin stale (see stale_obstacle_scans).
+  bool stale(const Column& c, const ZBin& b) const;
   void place_footprint(int ix, int iy, GroundLevel& g) const;
   // Whether a bin is an obstacle for a robot on ground at ground_z: it reaches above a step and starts
   // below the clearance (the band the footprint and the obstacle flag look at).
@@ -174,6 +180,7 @@ class WorldModel {
   ExploreConfig config_;
   double sensor_height_m_;
   int measured_scans_ = 0;
+  uint32_t scans_ = 0;  // scans inserted (numbers the floor hits)
   std::vector<Eigen::Vector3f> exclusion_centres_;
   TiledGrid<Column> columns_;
   std::vector<ColumnIndex> dirty_;

@@ -130,6 +130,10 @@ void scan_from(SubmapPlanner& planner, const Eigen::Vector3d& pos, bool patch) {
 ExploreConfig scene_config() {
   ExploreConfig c;
   c.completion_rule = CompletionRule::kTargetVisits;
+  // room_scan holds all of the floor but only the walls within 11.5 m (so that only the patch is uncovered),
+  // which no lidar gives: a scan that hits the floor at a wall's foot hits the wall above it too. The
+  // stale-obstacle rule (off by default) would take the walls left out for misplaced points and open them.
+  c.stale_obstacle_scans = 0;
   c.align_grid_to_walls = false;
   c.global_max_iterations = 50;
   c.global_time_limit_ms = 60000;

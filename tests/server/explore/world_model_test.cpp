@@ -194,6 +194,47 @@ TEST(WorldModel, FarPointsDoNotCloseTheFreeSpaceAboveGroundSeenFromNear) {
   for (float z : ground_levels(w4, 5.05, 0.05)) EXPECT_GT(z, 1.5f);
 }
 
+// A point in the clearance band that later scans hitting the floor under it do not hit again was misplaced
+// (a wall smeared by a drifted keyframe pose into a door): after stale_obstacle_scans such scans it no
+// longer closes the floor. A real obstacle, hit again by every scan that hits the floor around it, stays.
+TEST(WorldModel, AnObstacleThatLaterScansSeeThroughStopsClosingTheFloor) {
+  ExploreConfig cfg = no_fill();
+  cfg.stale_obstacle_scans = 3;  // off by default (explore_config.hpp)
+  const int k = cfg.stale_obstacle_scans;
+  WorldModel w(cfg);
+  const Eigen::Isometry3d here = at(0, 0, 1);
+  auto with = [&](std::vector<Eigen::Vector3f> a, const std::vector<Eigen::Vector3f>& b) {
+    a.insert(a.end(), b.begin(), b.end());
+    return a;
+  };
+  const std::vector<Eigen::Vector3f> real = post(4.55, -0.55, here);
+  w.add_scan(here, with(with(floor_patch(4, 6, here), post(5.05, 0.05, here)), real));  // floor, misplaced post, real post
+  w.update();
+  for (float z : ground_levels(w, 5.05, 0.05)) EXPECT_GT(z, 1.5f) << "the post closes the floor at first";
+  for (int i = 1; i < k; ++i) {
+    w.add_scan(here, with(floor_patch(4, 6, here), real));  // the floor again, not the misplaced post
+    w.update();
+  }
+  for (float z : ground_levels(w, 5.05, 0.05)) EXPECT_GT(z, 1.5f) << "open before " << k << " scans";
+  w.add_scan(here, with(floor_patch(4, 6, here), real));
+  w.update();
+  ASSERT_FALSE(ground_levels(w, 5.05, 0.05).empty());
+  EXPECT_NEAR(ground_levels(w, 5.05, 0.05)[0], 0.0, 0.05) << "the misplaced post still closes the floor";
+  for (float z : ground_levels(w, 4.55, -0.55)) EXPECT_GT(z, 1.5f) << "the real post no longer closes the floor";
+  // Hit again, it closes the floor again.
+  w.add_scan(here, with(floor_patch(4, 6, here), post(5.05, 0.05, here)));
+  w.update();
+  for (float z : ground_levels(w, 5.05, 0.05)) EXPECT_GT(z, 1.5f);
+  // Off (0): every point stays an obstacle.
+  ExploreConfig off = no_fill();
+  off.stale_obstacle_scans = 0;
+  WorldModel w0(off);
+  w0.add_scan(here, with(floor_patch(4, 6, here), post(5.05, 0.05, here)));
+  for (int i = 0; i < 2 * k; ++i) w0.add_scan(here, floor_patch(4, 6, here));
+  w0.update();
+  for (float z : ground_levels(w0, 5.05, 0.05)) EXPECT_GT(z, 1.5f);
+}
+
 // Ground raised above the floor that no agent reaches (a roof seen from below the rim, a canopy) has
 // frontiers all round that no scan from the floor can resolve (the map records hits, and beyond the rim is
 // air): its cell is not routed. Floor-level ground that is merely not joined (beyond a gap) stays routed.
