@@ -94,7 +94,7 @@ int run_command(int argc, char** argv) {
   const std::string merge = flags.text("merge", "estimated");
   if (merge != "estimated" && merge != "oracle") throw UsageError("flag --merge: 'estimated' or 'oracle'");
   o.oracle_merge = merge == "oracle";
-  const std::string safety = flags.text("safety", "off");
+  const std::string safety = flags.text("safety", o.firmware_safety ? "on" : "off");
   if (safety != "on" && safety != "off") throw UsageError("flag --safety: 'on' or 'off'");
   o.firmware_safety = safety == "on";
   const std::string can = flags.text("can", "fd");

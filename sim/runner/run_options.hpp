@@ -51,7 +51,7 @@ struct RunOptions {
   StuckConfig stuck;                // an agent still for stuck.after_s while not told to stop is stuck;
                                     // the run ends when every agent is stuck or done (and one is stuck)
   double linger_after_complete_s = 60;  // time given to agents to return once exploration is complete
-  bool firmware_safety = false;     // the agents' safety layer (firmware SafetyConfig::enabled; --safety on)
+  bool firmware_safety = true;      // the agents' safety layer (firmware SafetyConfig::enabled; --safety off)
   bool classic_can = false;         // classic CAN (8-byte frames, 1 Mbit/s) instead of CAN FD 1/5 Mbit/s
   double nominal_bitrate = 1e6;
   double data_bitrate = 5e6;

@@ -62,9 +62,9 @@ TEST(RunCommand, CompletionRuleIsPassedToTheRunAndReported) {
   }
 }
 
-// The firmware safety layer is off unless --safety on says otherwise (docs/firmware.md: why not on by
-// default yet): the report says which.
-TEST(RunCommand, SafetyLayerIsOffByDefaultAndOnOnRequest) {
+// The firmware safety layer is on unless --safety off says otherwise (on by default since session 10,
+// docs/firmware.md): the report says which.
+TEST(RunCommand, SafetyLayerIsOnByDefaultAndOffOnRequest) {
   const std::string sim = tool("muitare-sim");
   const std::string out_dir = "/tmp/muitare-test-" + std::to_string(::getpid()) + "-safety";
   const std::vector<std::pair<std::string, std::vector<std::string>>> cases = {
@@ -76,7 +76,7 @@ TEST(RunCommand, SafetyLayerIsOffByDefaultAndOnOnRequest) {
     std::string out, err;
     ASSERT_EQ(run(argv, "run-safety", &out, &err, 120000), 0) << err;
     const std::string summary = read_file(out_dir + "/" + name + "/summary.json");
-    const bool on = name == "on";
+    const bool on = name != "off";
     EXPECT_NE(summary.find(std::string("\"firmware_safety\": ") + (on ? "true" : "false")), std::string::npos)
         << name << ": " << summary.substr(0, 200);
   }

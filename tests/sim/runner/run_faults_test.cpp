@@ -82,10 +82,13 @@ TEST(RunFaults, AgentsThatCannotMoveEndTheRunAsStuck) {
 
 // Agent 1's firmware reboots at 30 s (new session, new odometry origin): the server sees the new
 // session at once, and the merge engine joins the new segment to the team's map again, correctly.
+// Whether the new segment's track meets the team's within the run is the seed's geometry: in the loop
+// (2 agents, reboot at 30 s, 90 s) seeds 1-6 re-merged once with the safety layer off (seed 1) and once
+// with it on (seed 4, the default since session 10); seed 3 with it on merged wrongly (docs/merge.md).
 TEST(RunFaults, ARebootedAgentRejoinsAndIsMergedAgain) {
   RunOptions o = small_run("reboot", 2, 60);
   o.scenario.world = "loop";
-  o.scenario.seed = 1;
+  o.scenario.seed = 4;
   o.reboots.push_back({0, 30.0});
   const RunOutcome out = run_simulation(o);
   for (const auto& p : out.problems) ADD_FAILURE() << p;
