@@ -174,10 +174,8 @@ double path_length(const Eigen::Vector3d& from, const std::vector<Eigen::Vector3
   return len;
 }
 
-bool transforms_close(const Eigen::Isometry3d& A, const Eigen::Isometry3d& B, double t_m, double r_rad) {
-  const auto e = cycle_error(A, B);
-  return e.translation_m <= t_m && e.rotation_rad <= r_rad;
-}
+// The k-th of `take` indices spread evenly over [0, n), first and last included (the middle one when take is 1).
+size_t spread_index(size_t k, size_t take, size_t n) { return take > 1 ? k * (n - 1) / (take - 1) : n / 2; }
 
 }  // namespace
 
@@ -502,7 +500,7 @@ struct MergeEngine::Impl {
     const size_t n = c.pairs.size();
     const size_t take = std::min(n, static_cast<size_t>(std::max(1, cfg.merge_icp_max_keyframes)));
     for (size_t k = 0; k < take; ++k) {
-      const auto& p = c.pairs[take > 1 ? k * (n - 1) / (take - 1) : n / 2];
+      const auto& p = c.pairs[spread_index(k, take, n)];
       const auto& ka = kf(c.a, p.query_index);
       const auto& kb = kf(c.b, p.target_index);
       const AlternativeMatch in_a = alternative_match(data.at(c.b).descriptors[p.target_index], c.a, p.query_index);
@@ -542,15 +540,7 @@ struct MergeEngine::Impl {
       const size_t k = nearest_keyframe(sb, p);
       if (k < sb.keyframes.size() && (sb.keyframes[k].position_A() - p).norm() <= radius_m) together.emplace_back(j, k);
     }
-    const size_t n = together.size();
-    if (n == 0) return;
-    const size_t take = std::min(n, static_cast<size_t>(std::max(1, max_keyframes)));
-    std::set<size_t> used_a, used_b;
-    for (size_t k = 0; k < take; ++k) {
-      const auto& [ia, ib] = together[take > 1 ? k * (n - 1) / (take - 1) : n / 2];
-      if (used_a.insert(ia).second) append_points_in_frame(sa.keyframes[ia].T_A_S, sa.keyframes[ia].points_S, cfg.icp_max_point_range_m, tgt);
-      if (used_b.insert(ib).second) append_points_in_frame(sb.keyframes[ib].T_A_S, sb.keyframes[ib].points_S, cfg.icp_max_point_range_m, src);
-    }
+    clouds_of_pairs(c, together, max_keyframes, src, tgt);
   }
 
   bool ambiguity_judged() const {
@@ -696,18 +686,27 @@ struct MergeEngine::Impl {
   // The overlap's clouds for an ICP: up to max_keyframes pairs spread evenly over the overlap, b's
   // keyframes (source, in A_b) and a's (target, in A_a).
   void overlap_clouds(const Candidate& c, int max_keyframes, std::vector<Eigen::Vector3f>& src, std::vector<Eigen::Vector3f>& tgt) const {
-    const size_t n = c.pairs.size();
+    std::vector<std::pair<size_t, size_t>> pairs;
+    pairs.reserve(c.pairs.size());
+    for (const auto& p : c.pairs) pairs.emplace_back(p.query_index, p.target_index);
+    clouds_of_pairs(c, pairs, max_keyframes, src, tgt);
+  }
+  // The clouds of keyframe pairs (index in a, index in b): up to max_keyframes pairs spread evenly, a's
+  // keyframes into tgt (in A_a), b's into src (in A_b), each keyframe once.
+  void clouds_of_pairs(const Candidate& c, const std::vector<std::pair<size_t, size_t>>& pairs, int max_keyframes,
+                       std::vector<Eigen::Vector3f>& src, std::vector<Eigen::Vector3f>& tgt) const {
+    const size_t n = pairs.size();
     if (n == 0) return;
     const size_t take = std::min(n, static_cast<size_t>(std::max(1, max_keyframes)));
     std::set<size_t> used_a, used_b;
     for (size_t k = 0; k < take; ++k) {
-      const auto& p = c.pairs[take > 1 ? k * (n - 1) / (take - 1) : n / 2];
-      if (used_a.insert(p.query_index).second) {
-        const auto& ka = kf(c.a, p.query_index);
+      const auto& [ia, ib] = pairs[spread_index(k, take, n)];
+      if (used_a.insert(ia).second) {
+        const auto& ka = kf(c.a, ia);
         append_points_in_frame(ka.T_A_S, ka.points_S, cfg.icp_max_point_range_m, tgt);
       }
-      if (used_b.insert(p.target_index).second) {
-        const auto& kb = kf(c.b, p.target_index);
+      if (used_b.insert(ib).second) {
+        const auto& kb = kf(c.b, ib);
         append_points_in_frame(kb.T_A_S, kb.points_S, cfg.icp_max_point_range_m, src);
       }
     }

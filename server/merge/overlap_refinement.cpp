@@ -29,8 +29,7 @@ RefinementResult refine_overlap(const Eigen::Isometry3d& current_T_Aa_Ab, const 
   std::vector<const OverlapPairInput*> agreeing;
   for (const auto& p : pairs) {
     if (p.T_Aa_Sa == nullptr || p.points_Sa == nullptr || p.T_Ab_Sb == nullptr || p.points_Sb == nullptr) continue;
-    const CycleError e = cycle_error(current_T_Aa_Ab, p.pair_T_Aa_Ab);
-    if (e.translation_m <= config.pair_agreement_m && e.rotation_rad <= config.pair_agreement_rad) agreeing.push_back(&p);
+    if (transforms_close(current_T_Aa_Ab, p.pair_T_Aa_Ab, config.pair_agreement_m, config.pair_agreement_rad)) agreeing.push_back(&p);
   }
   out.pairs_agreeing = static_cast<int>(agreeing.size());
   if (agreeing.size() < 2) return out;

@@ -106,4 +106,9 @@ CycleError cycle_error(const Eigen::Isometry3d& implied, const Eigen::Isometry3d
   return e;
 }
 
+bool transforms_close(const Eigen::Isometry3d& A, const Eigen::Isometry3d& B, double t_m, double r_rad) {
+  const CycleError e = cycle_error(A, B);
+  return e.translation_m <= t_m && e.rotation_rad <= r_rad;
+}
+
 }  // namespace muitare::server::merge

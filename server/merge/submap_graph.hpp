@@ -51,5 +51,7 @@ struct CycleError {
   double rotation_rad = 0;
 };
 CycleError cycle_error(const Eigen::Isometry3d& implied_T_Aa_Ab, const Eigen::Isometry3d& proposed_T_Aa_Ab);
+// A and B agree: cycle_error(A, B) within t_m and r_rad (false when either holds NaN).
+bool transforms_close(const Eigen::Isometry3d& A, const Eigen::Isometry3d& B, double t_m, double r_rad);
 
 }  // namespace muitare::server::merge

@@ -19,11 +19,9 @@ std::vector<PlaceAlternativeGroup> group_place_alternatives(const std::vector<Pl
   // Best first, so each group's transform is its best match's; stable for equal distances (deterministic).
   std::stable_sort(sorted.begin(), sorted.end(), [](const auto* x, const auto* y) { return x->distance < y->distance; });
   for (const auto* a : sorted) {
-    const CycleError from_T = cycle_error(T_Aa_Ab, a->T_Aa_Ab);
-    if (from_T.translation_m <= config.same_translation_m && std::abs(from_T.rotation_rad) <= config.same_rotation_rad) continue;
+    if (transforms_close(T_Aa_Ab, a->T_Aa_Ab, config.same_translation_m, config.same_rotation_rad)) continue;
     auto g = std::find_if(groups.begin(), groups.end(), [&](const PlaceAlternativeGroup& x) {
-      const CycleError e = cycle_error(x.T_Aa_Ab, a->T_Aa_Ab);
-      return e.translation_m <= config.place_group_translation_m && std::abs(e.rotation_rad) <= config.place_group_rotation_rad;
+      return transforms_close(x.T_Aa_Ab, a->T_Aa_Ab, config.place_group_translation_m, config.place_group_rotation_rad);
     });
     if (g == groups.end()) {
       groups.push_back(PlaceAlternativeGroup{a->T_Aa_Ab, 1, a->distance});
@@ -71,9 +69,9 @@ AmbiguityResult judge_ambiguity(const std::vector<Eigen::Vector3f>& source_Ab, c
       const registration::IcpResult r = registration::align_coarse_to_fine(src, tgt, start, stages, icp);
       comp.T_Aa_Ab = r.T_target_source;
       comp.inlier_ratio = r.inlier_ratio;
-      const CycleError from_T = cycle_error(T_judged, r.T_target_source);  // a competitor moved back onto T is T
+      // (A competitor the ICP moved back onto T is T.)
       if (r.converged && r.inlier_ratio >= config.min_inlier_ratio && r.T_target_source.matrix().allFinite() &&
-          !(from_T.translation_m <= config.same_translation_m && std::abs(from_T.rotation_rad) <= config.same_rotation_rad)) {
+          !transforms_close(T_judged, r.T_target_source, config.same_translation_m, config.same_rotation_rad)) {
         comp.free_space = check_free_space_both(scans_a, scans_b, r.T_target_source, free_space);
         comp.fits = comp.free_space.observed >= config.min_observed;
       }
