@@ -202,7 +202,7 @@ void Agent::on_end_of_scan(TimeUs stamp) {
     have_keyframe_stamp_ = true;
     KeyframeRecord& r = outbox_.reserve(k);
     r.points_per_chunk = cfg_.link.points_per_chunk;
-    r.stream = cfg_.link.keyframe_stream && cfg_.link.can_fd;
+    r.stream = streams_keyframes();
     r.id = next_keyframe_id_++;
     r.stamp_us = stamp;
     r.T_A_S = compose(T_A_B_, cfg_.T_base_sensor);
@@ -586,16 +586,15 @@ void Agent::run_keyframe(TimeUs now) {
   KeyframeCounters& k = counters_.keyframe;
   outbox_.expire(now, resend_, k);
   // An ISO-TP chunk is one transfer at a time; stream frames stand alone, so several go per period.
-  const bool stream = cfg_.link.keyframe_stream && cfg_.link.can_fd;
-  const unsigned sends = stream ? cfg_.link.stream_frames_per_period : 1u;
-  for (unsigned s = 0; s < sends && send_next_chunk(now, stream); ++s) {
+  const unsigned sends = streams_keyframes() ? cfg_.link.stream_frames_per_period : 1u;
+  for (unsigned s = 0; s < sends && send_next_chunk(now); ++s) {
   }
   link_.transmit(port_, now, counters_.link);
 }
 
-bool Agent::send_next_chunk(TimeUs now, bool stream) {
+bool Agent::send_next_chunk(TimeUs now) {
   KeyframeCounters& k = counters_.keyframe;
-  const ChunkPick pick = stream || link_.chunk_slot_free() ? outbox_.pick(now, resend_) : ChunkPick{};
+  const ChunkPick pick = streams_keyframes() || link_.chunk_slot_free() ? outbox_.pick(now, resend_) : ChunkPick{};
   if (!pick) return false;
   const size_t bytes = ServerLink::chunk_bytes(*pick.kf, pick.index);
   if (!bucket_.try_take(static_cast<uint32_t>(bytes))) {

@@ -134,7 +134,9 @@ class Agent {
   void run_link(TimeUs now);
   void run_control(TimeUs now);
   void run_keyframe(TimeUs now);
-  bool send_next_chunk(TimeUs now, bool stream);  // false: nothing (more) to send this period
+  bool send_next_chunk(TimeUs now);  // false: nothing (more) to send this period
+  // Keyframes go as stream frames (LinkConfig::keyframe_stream, CAN FD only), else as ISO-TP chunks.
+  bool streams_keyframes() const { return cfg_.link.keyframe_stream && cfg_.link.can_fd; }
   void handle_command(const protocol::ControlCommand& cmd, TimeUs now);
   void handle_path(const protocol::Path& path, TimeUs now);
   void handle_keyframe_acks();

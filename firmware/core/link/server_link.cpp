@@ -119,6 +119,18 @@ void ServerLink::transmit(can::Port& port, TimeUs now, LinkCounters& c) {
   drain_events(c);
 }
 
+protocol::KeyframeChunkHeader ServerLink::chunk_header(const KeyframeRecord& kf, uint16_t index) const {
+  protocol::KeyframeChunkHeader h;
+  h.agent = node_;
+  h.session = session_;
+  h.keyframe_id = kf.id;
+  h.chunk_index = index;
+  h.chunk_count = kf.chunk_count();
+  h.stamp_us = kf.stamp_us;
+  h.T_A_S = kf.T_A_S;
+  return h;
+}
+
 size_t ServerLink::chunk_bytes(const KeyframeRecord& kf, uint16_t index) {
   if (kf.stream) return protocol::kStreamFrameBytes;
   const size_t per = kf.points_per_chunk;
@@ -135,15 +147,8 @@ Result<size_t> ServerLink::send_keyframe_chunk(const KeyframeRecord& kf, uint16_
     const QuantizedPoint& q = kf.points[i];
     chunk_points_[n] = Vec3f{dequantize_axis(q.x), dequantize_axis(q.y), dequantize_axis(q.z)};
   }
-  protocol::KeyframeChunkHeader h;
-  h.agent = node_;
-  h.session = session_;
-  h.keyframe_id = kf.id;
-  h.chunk_index = index;
-  h.chunk_count = kf.chunk_count();
-  h.stamp_us = kf.stamp_us;
-  h.T_A_S = kf.T_A_S;
-  const Result<size_t> enc = protocol::encode_keyframe_chunk(h, chunk_points_, n, chunk_buf_, sizeof chunk_buf_);
+  const Result<size_t> enc =
+      protocol::encode_keyframe_chunk(chunk_header(kf, index), chunk_points_, n, chunk_buf_, sizeof chunk_buf_);
   if (!enc.ok()) return enc.status();
   const Status st = isotp_.send(protocol::kServerNode, chunk_buf_, *enc, now);
   if (st != Status::kOk) return st;
@@ -154,15 +159,7 @@ Result<size_t> ServerLink::send_keyframe_frame(can::Port& port, const KeyframeRe
                                                LinkCounters& c) {
   Result<can::Frame> f = Status::kInvalidArgument;
   if (index == 0) {
-    protocol::KeyframeChunkHeader h;
-    h.agent = node_;
-    h.session = session_;
-    h.keyframe_id = kf.id;
-    h.chunk_index = 0;
-    h.chunk_count = kf.chunk_count();
-    h.stamp_us = kf.stamp_us;
-    h.T_A_S = kf.T_A_S;
-    f = protocol::encode_keyframe_head(h, kf.count);
+    f = protocol::encode_keyframe_head(chunk_header(kf, 0), kf.count);
   } else {
     const size_t first = static_cast<size_t>(index - 1) * protocol::kStreamPointsPerFrame;
     if (first >= kf.count) return Status::kInvalidArgument;

@@ -67,6 +67,8 @@ class ServerLink {
 
  private:
   void send_single(can::Port& port, const can::Frame& f, LinkCounters& c);
+  // The header of chunk `index` of `kf` as this agent sends it (an ISO-TP chunk's or the stream's head).
+  protocol::KeyframeChunkHeader chunk_header(const KeyframeRecord& kf, uint16_t index) const;
   void drain_events(LinkCounters& c);
 
   uint8_t node_ = 1;
